@@ -14,6 +14,7 @@
 //! * [`picture`]: RADIANCE pictures (RGBE, RLE) and OpenEXR; [`view`]: views and camera rays.
 //! * [`render`]: the renderer of `rpict` and `rtrace` (parameters with RADIANCE defaults).
 //! * [`world`]: a scene ready to render (BVH, compiled materials, [`source`] light sources).
+//! * [`gather`]: photon estimates for the renderer (density, bias compensation).
 //! * [`photon`]: photon distribution (`mkpmap`): forward tracing from the sources into the store.
 //! * [`sampling`]: per-work-item random streams (determinism at any thread count) and sample patterns.
 //!
@@ -22,6 +23,7 @@
 pub mod accel;
 pub mod cfmt;
 pub mod func;
+pub mod gather;
 pub mod geom;
 pub mod material;
 pub mod mesh;
