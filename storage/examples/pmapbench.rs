@@ -187,6 +187,20 @@ fn main() {
                         .sum::<usize>()
                 })
             };
+            // Work per query, counted on one thread before the timed runs.
+            let mut out = Neighbours::new();
+            for &q in qs.iter().step_by(10) {
+                map.knn(q, k, f64::INFINITY, |_| true, &mut out)
+                    .expect("knn");
+            }
+            let st = out.stats();
+            let per = |v: u64| v as f64 / st.queries.max(1) as f64;
+            println!(
+                "per query: {:.2} blocks, {:.1} groups, {:.1} photons admitted",
+                per(st.blocks),
+                per(st.groups),
+                per(st.admitted)
+            );
             run(&qs);
             let t = Instant::now();
             let found = run(&qs);

@@ -56,4 +56,4 @@ pub use error::{Error, Result};
 pub use format::MapHeader;
 pub use map::{PhotonMap, VerifyReport};
 pub use photon::{MapKind, Photon, PhotonFlags};
-pub use query::{Neighbour, Neighbours};
+pub use query::{Neighbour, Neighbours, QueryStats};

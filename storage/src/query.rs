@@ -1,7 +1,13 @@
 //! Gathering: k nearest photons within a radius, and all photons within a radius.
 //!
-//! Both walk the block tree nearest child first, then inside a block the groups nearest
-//! first, pruning by the current search radius (the k-th distance once k photons are held).
+//! Both search best first over one priority queue that holds nodes of the block tree and
+//! of the blocks' own group trees alike: from the nearest entry they descend to a leaf
+//! along the nearer child, queueing the farther one, and stop when the nearest queued
+//! entry lies beyond the current search radius (the k-th distance once k photons are held).
+//! Block boxes overlap (a block is a Morton range), so a per-block depth-first search would
+//! fill the heap from whichever block comes first; best first, the groups of neighbouring
+//! blocks are visited in one distance order (on 1e6 room photons: 140 instead of 255
+//! photons admitted per k = 50 query).
 //! The caller owns the result buffer ([`Neighbours`]), whose scratch vectors are reused:
 //! after the first few queries a search allocates nothing (on compressed maps a cache miss
 //! still allocates its block).
@@ -10,7 +16,7 @@ use crate::block::left_groups;
 use crate::codec::PackedPhoton;
 use crate::error::{Error, Result};
 use crate::format::IndexEntry;
-use crate::map::PhotonMap;
+use crate::map::{BlockBytes, PhotonMap};
 use crate::photon::Photon;
 
 /// The largest group handled by the stack buffer of the leaf loop.
@@ -28,9 +34,21 @@ pub struct Neighbour {
 pub struct Neighbours {
     found: Vec<Neighbour>,
     heap: Vec<(f64, u32)>,
-    slots: Vec<(PackedPhoton, u32)>,
-    stack: Vec<(u32, f64)>,
-    groups: Vec<(f64, u32, u32, u32)>,
+    slots: Vec<Candidate>,
+    queue: Vec<Entry>,
+    stats: QueryStats,
+}
+
+/// Work counters of the queries run with one [`Neighbours`] (cumulative; for profiling).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct QueryStats {
+    pub queries: u64,
+    /// Blocks whose photons were reached.
+    pub blocks: u64,
+    /// Groups whose photons were distance-tested.
+    pub groups: u64,
+    /// Photons within the search bound when tested (offered to the filter).
+    pub admitted: u64,
 }
 
 impl Neighbours {
@@ -53,6 +71,11 @@ impl Neighbours {
 
     pub fn iter(&self) -> std::slice::Iter<'_, Neighbour> {
         self.found.iter()
+    }
+
+    /// Work done by the queries run with this buffer so far.
+    pub fn stats(&self) -> QueryStats {
+        self.stats
     }
 
     /// The largest squared distance found (the gathering radius²), 0 when empty.
@@ -83,16 +106,76 @@ fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 }
 
+/// A kNN candidate: still packed, with its block, so only the k survivors are decoded.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    block: u32,
+    packed: PackedPhoton,
+}
+
+/// A queued subtree: a block-tree node (`block == BLOCK_TREE`, `node` its index) or a node
+/// of block `block`'s group tree over groups `[g0, g1)`; `d2` is its box's distance.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    d2: f64,
+    block: u32,
+    node: u32,
+    g0: u32,
+    g1: u32,
+}
+
+const BLOCK_TREE: u32 = u32::MAX;
+
+/// A binary min-heap of entries by distance (only `d2` is compared).
+fn queue_push(q: &mut Vec<Entry>, e: Entry) {
+    q.push(e);
+    let mut i = q.len() - 1;
+    while i > 0 {
+        let parent = (i - 1) / 2;
+        if q[parent].d2 <= e.d2 {
+            break;
+        }
+        q[i] = q[parent];
+        i = parent;
+    }
+    q[i] = e;
+}
+
+fn queue_pop(q: &mut Vec<Entry>) -> Option<Entry> {
+    let top = *q.first()?;
+    let Some(last) = q.pop() else {
+        return Some(top);
+    };
+    let n = q.len();
+    if n == 0 {
+        return Some(top);
+    }
+    let mut i = 0;
+    loop {
+        let l = 2 * i + 1;
+        if l >= n {
+            break;
+        }
+        let r = l + 1;
+        let small = if r < n && q[r].d2 < q[l].d2 { r } else { l };
+        if q[small].d2 >= last.d2 {
+            break;
+        }
+        q[i] = q[small];
+        i = small;
+    }
+    q[i] = last;
+    Some(top)
+}
+
 /// The max-heap of the k best, or the unbounded list of a radius search.
 struct Collector<'a> {
     /// Radius search results.
     found: &'a mut Vec<Neighbour>,
-    /// kNN: a max-heap of (squared distance, slot); photons stay put in their slots, so a
-    /// sift moves 16 bytes, not a whole photon.
+    /// kNN: a max-heap of (squared distance, slot); candidates stay put in their slots, so
+    /// a sift moves 16 bytes, not a whole photon.
     heap: &'a mut Vec<(f64, u32)>,
-    /// The k candidates still packed, with their block: only the survivors are decoded.
-    slots: &'a mut Vec<(PackedPhoton, u32)>,
-    limit: Option<usize>,
+    slots: &'a mut Vec<Candidate>,
     /// The kNN heap holds k photons.
     full: bool,
     /// The squared search radius: the caller's until the heap is full, then the k-th's.
@@ -111,23 +194,24 @@ impl Collector<'_> {
         }
     }
 
-    /// Adds a kNN candidate (`photon` of block `block`).
+    /// Adds a kNN candidate.
     #[inline]
-    fn insert(&mut self, k: usize, dist2: f64, photon: (PackedPhoton, u32)) {
+    fn insert(&mut self, k: usize, dist2: f64, c: Candidate) {
         let h = &mut *self.heap;
         if h.len() < k {
             let slot = self.slots.len() as u32;
-            self.slots.push(photon);
+            self.slots.push(c);
             h.push((dist2, slot));
             let mut i = h.len() - 1;
             while i > 0 {
                 let parent = (i - 1) / 2;
-                if h[parent].0 >= h[i].0 {
+                if h[parent].0 >= dist2 {
                     break;
                 }
-                h.swap(parent, i);
+                h[i] = h[parent];
                 i = parent;
             }
+            h[i] = (dist2, slot);
             if h.len() >= k {
                 self.full = true;
                 self.bound = h[0].0;
@@ -136,7 +220,7 @@ impl Collector<'_> {
             // Replace the root: move the hole down along the larger child, one comparison
             // per level against the new entry, writing each entry once.
             let slot = h[0].1;
-            self.slots[slot as usize] = photon;
+            self.slots[slot as usize] = c;
             let n = h.len();
             let mut i = 0;
             loop {
@@ -157,21 +241,45 @@ impl Collector<'_> {
         }
     }
 
-    /// Moves the kNN heap into the result list, decoding its photons.
-    fn finish(self, index: &[IndexEntry]) {
-        if self.limit.is_some() {
-            let slots = &*self.slots;
-            self.found.extend(self.heap.iter().map(|&(dist2, slot)| {
-                let (packed, block) = &slots[slot as usize];
-                Neighbour {
-                    dist2,
-                    photon: packed.decode(&index[*block as usize].frame),
-                }
-            }));
-        }
-        found_sort(self.found);
+    /// Moves the kNN heap into the result list, decoding its photons, nearest first.
+    fn finish_knn(self, index: &[IndexEntry]) {
+        let slots = &*self.slots;
+        // Ties in distance are ordered by their stored bits, so the order is a property of
+        // the map's photons, not of the traversal.
+        self.heap.sort_unstable_by(|a, b| {
+            a.0.total_cmp(&b.0).then_with(|| {
+                let (ca, cb) = (&slots[a.1 as usize], &slots[b.1 as usize]);
+                (ca.packed.q, ca.block).cmp(&(cb.packed.q, cb.block))
+            })
+        });
+        self.found.extend(self.heap.iter().map(|&(dist2, slot)| {
+            let c = &slots[slot as usize];
+            Neighbour {
+                dist2,
+                photon: c.packed.decode(&index[c.block as usize].frame),
+            }
+        }));
     }
 }
+
+/// The nearer of two boxes at squared distances `d0`, `d1` (ties: the nearer centre).
+#[inline(always)]
+fn first_is_nearer(
+    d0: f64,
+    d1: f64,
+    b0: (&[f64; 3], &[f64; 3]),
+    b1: (&[f64; 3], &[f64; 3]),
+    at: &[f64; 3],
+) -> bool {
+    if d0 == d1 {
+        centre_dist2(b0.0, b0.1, at) <= centre_dist2(b1.0, b1.1, at)
+    } else {
+        d0 < d1
+    }
+}
+
+/// Blocks a query keeps open at once (their cache handles), replaced round robin.
+const OPEN_BLOCKS: usize = 4;
 
 impl PhotonMap {
     /// The `k` nearest photons to `at` within squared distance `max_dist2` (inclusive) that
@@ -184,7 +292,7 @@ impl PhotonMap {
         filter: F,
         out: &mut Neighbours,
     ) -> Result<()> {
-        self.search(at, Some(k), max_dist2, filter, out)
+        self.search::<true, F>(at, Some(k), max_dist2, filter, out)
     }
 
     /// Every photon within squared distance `max_dist2` of `at` (inclusive) that passes
@@ -196,10 +304,11 @@ impl PhotonMap {
         filter: F,
         out: &mut Neighbours,
     ) -> Result<()> {
-        self.search(at, None, max_dist2, filter, out)
+        self.search::<false, F>(at, None, max_dist2, filter, out)
     }
 
-    fn search<F: FnMut(&Photon) -> bool>(
+    /// `KNN` is `limit.is_some()`, as a constant so each query kind gets its own loop.
+    fn search<const KNN: bool, F: FnMut(&Photon) -> bool>(
         &self,
         at: [f64; 3],
         limit: Option<usize>,
@@ -211,13 +320,14 @@ impl PhotonMap {
             found,
             heap,
             slots,
-            stack,
-            groups,
+            queue,
+            stats,
         } = out;
         found.clear();
         heap.clear();
         slots.clear();
-        stack.clear();
+        queue.clear();
+        stats.queries += 1;
         if !at.iter().all(|c| c.is_finite()) || max_dist2.is_nan() || max_dist2 < 0.0 {
             return Err(Error::InvalidArgument(format!(
                 "photon query at {at:?} with squared radius {max_dist2}: coordinates must be finite, the radius non-negative"
@@ -226,7 +336,8 @@ impl PhotonMap {
         if self.nodes.is_empty() || limit == Some(0) {
             return Ok(());
         }
-        if let Some(k) = limit {
+        let k = limit.unwrap_or(usize::MAX);
+        if KNN {
             let n = k.min(self.header.photon_count as usize);
             found.reserve(n);
             heap.reserve(n);
@@ -236,106 +347,181 @@ impl PhotonMap {
             found,
             heap,
             slots,
-            limit,
             full: false,
             bound: max_dist2,
         };
         let group = self.header.group_photons as usize;
+        let mut open: [(u32, Option<BlockBytes<'_>>); OPEN_BLOCKS] =
+            std::array::from_fn(|_| (BLOCK_TREE, None));
+        let mut next_open = 0;
         let root = &self.nodes[0];
-        stack.push((0, box_dist2(&root.min, &root.max, &at)));
-        while let Some((ni, d2)) = stack.pop() {
-            if !c.admits(d2) {
-                continue;
+        queue_push(
+            queue,
+            Entry {
+                d2: box_dist2(&root.min, &root.max, &at),
+                block: BLOCK_TREE,
+                node: 0,
+                g0: 0,
+                g1: 0,
+            },
+        );
+        while let Some(mut e) = queue_pop(queue) {
+            if !c.admits(e.d2) {
+                // The queue's nearest is out of reach, and so is everything behind it.
+                break;
             }
-            let node = &self.nodes[ni as usize];
-            if node.block_count > 1 {
-                let (l, r) = (ni + 1, node.right);
-                let (ln, rn) = (&self.nodes[l as usize], &self.nodes[r as usize]);
-                let dl = box_dist2(&ln.min, &ln.max, &at);
-                let dr = box_dist2(&rn.min, &rn.max, &at);
-                // Far child below the near one on the stack, so the near one is searched first.
-                let (near, far) = if dl <= dr {
-                    ((l, dl), (r, dr))
-                } else {
-                    ((r, dr), (l, dl))
+            if e.block == BLOCK_TREE {
+                // Down the block tree along the nearer child to a block.
+                loop {
+                    let node = &self.nodes[e.node as usize];
+                    if node.block_count == 1 {
+                        break;
+                    }
+                    let (l, r) = (e.node + 1, node.right);
+                    let (ln, rn) = (&self.nodes[l as usize], &self.nodes[r as usize]);
+                    let dl = box_dist2(&ln.min, &ln.max, &at);
+                    let dr = box_dist2(&rn.min, &rn.max, &at);
+                    let left_first =
+                        first_is_nearer(dl, dr, (&ln.min, &ln.max), (&rn.min, &rn.max), &at);
+                    let ((near, dn), (far, df)) = if left_first {
+                        ((l, dl), (r, dr))
+                    } else {
+                        ((r, dr), (l, dl))
+                    };
+                    if c.admits(df) {
+                        queue_push(
+                            queue,
+                            Entry {
+                                d2: df,
+                                node: far,
+                                ..e
+                            },
+                        );
+                    }
+                    if !c.admits(dn) {
+                        break;
+                    }
+                    e = Entry {
+                        d2: dn,
+                        node: near,
+                        ..e
+                    };
+                }
+                let node = &self.nodes[e.node as usize];
+                if node.block_count != 1 || !c.admits(e.d2) {
+                    continue;
+                }
+                // The block's group tree starts at its root.
+                let b = node.first_block;
+                let groups = self.index[b as usize].count.div_ceil(group as u32);
+                e = Entry {
+                    d2: e.d2,
+                    block: b,
+                    node: 0,
+                    g0: 0,
+                    g1: groups,
                 };
-                if c.admits(far.1) {
-                    stack.push(far);
+                stats.blocks += 1;
+            }
+            let b = e.block as usize;
+            let slot = match open.iter().position(|o| o.0 == e.block) {
+                Some(i) => i,
+                None => {
+                    let i = next_open;
+                    next_open = (next_open + 1) % OPEN_BLOCKS;
+                    open[i] = (e.block, Some(self.block_bytes(b)?));
+                    i
                 }
-                if c.admits(near.1) {
-                    stack.push(near);
+            };
+            let bytes = match &open[slot].1 {
+                Some(bytes) => bytes,
+                None => continue,
+            };
+            let view = self.view(b, bytes)?;
+            let frame = &self.index[b].frame;
+            // Down the group tree along the nearer child to a group.
+            while e.g1 - e.g0 > 1 {
+                let gl = e.g0 + left_groups((e.g1 - e.g0) as usize) as u32;
+                let (l, r) = (e.node + 1, e.node + 2 * (gl - e.g0));
+                let (llo, lhi) = view.nodes[l as usize].world_box(frame);
+                let (rlo, rhi) = view.nodes[r as usize].world_box(frame);
+                let dl = box_dist2(&llo, &lhi, &at);
+                let dr = box_dist2(&rlo, &rhi, &at);
+                let left = Entry {
+                    d2: dl,
+                    block: e.block,
+                    node: l,
+                    g0: e.g0,
+                    g1: gl,
+                };
+                let right = Entry {
+                    d2: dr,
+                    block: e.block,
+                    node: r,
+                    g0: gl,
+                    g1: e.g1,
+                };
+                let (near, far) = if first_is_nearer(dl, dr, (&llo, &lhi), (&rlo, &rhi), &at) {
+                    (left, right)
+                } else {
+                    (right, left)
+                };
+                if c.admits(far.d2) {
+                    queue_push(queue, far);
                 }
+                e = near;
+                if !c.admits(e.d2) {
+                    break;
+                }
+            }
+            if e.g1 - e.g0 != 1 || !c.admits(e.d2) {
                 continue;
             }
-            let b = node.first_block as usize;
-            let frame = self.index[b].frame;
-            let bytes = self.block_bytes(b)?;
-            let view = self.view(b, &bytes)?;
-            // The block's own kd-tree, nearest child first, as above.
-            groups.clear();
-            let ngroups = view.photons.len().div_ceil(group) as u32;
-            let (lo, hi) = view.nodes[0].world_box(&frame);
-            groups.push((box_dist2(&lo, &hi, &at), 0, 0, ngroups));
-            while let Some((gd2, ni, g0, g1)) = groups.pop() {
-                if !c.admits(gd2) {
-                    continue;
+            stats.groups += 1;
+            let start = e.g0 as usize * group;
+            let end = (start + group).min(view.photons.len());
+            for members in view.photons[start..end].chunks(MAX_GROUP) {
+                // Distances of the whole group first, in a loop the compiler can
+                // vectorise; rounded exactly as the decoded photon's position minus `at`.
+                let mut d2s = [0f64; MAX_GROUP];
+                for (d2, p) in d2s.iter_mut().zip(members) {
+                    let q = p.quantised();
+                    let dx = (frame.min[0] + q[0] as f64 * frame.scale[0]) - at[0];
+                    let dy = (frame.min[1] + q[1] as f64 * frame.scale[1]) - at[1];
+                    let dz = (frame.min[2] + q[2] as f64 * frame.scale[2]) - at[2];
+                    *d2 = dx * dx + dy * dy + dz * dz;
                 }
-                if g1 - g0 > 1 {
-                    let gl = g0 + left_groups((g1 - g0) as usize) as u32;
-                    let (l, r) = (ni + 1, ni + 2 * (gl - g0));
-                    let (llo, lhi) = view.nodes[l as usize].world_box(&frame);
-                    let (rlo, rhi) = view.nodes[r as usize].world_box(&frame);
-                    let left = (box_dist2(&llo, &lhi, &at), l, g0, gl);
-                    let right = (box_dist2(&rlo, &rhi, &at), r, gl, g1);
-                    let left_first = if left.0 == right.0 {
-                        centre_dist2(&llo, &lhi, &at) <= centre_dist2(&rlo, &rhi, &at)
+                for (&d2, p) in d2s.iter().zip(members) {
+                    if !c.admits(d2) {
+                        continue;
+                    }
+                    stats.admitted += 1;
+                    // Decoded only for the filter: what it does not read is never
+                    // computed once inlined; kNN keeps the packed photon.
+                    let photon = p.decode(frame);
+                    if !filter(&photon) {
+                        continue;
+                    }
+                    if KNN {
+                        c.insert(
+                            k,
+                            d2,
+                            Candidate {
+                                block: e.block,
+                                packed: *p,
+                            },
+                        );
                     } else {
-                        left.0 < right.0
-                    };
-                    let (near, far) = if left_first {
-                        (left, right)
-                    } else {
-                        (right, left)
-                    };
-                    if c.admits(far.0) {
-                        groups.push(far);
-                    }
-                    if c.admits(near.0) {
-                        groups.push(near);
-                    }
-                    continue;
-                }
-                let start = g0 as usize * group;
-                let end = (start + group).min(view.photons.len());
-                for members in view.photons[start..end].chunks(MAX_GROUP) {
-                    // Distances of the whole group first, in a loop the compiler can
-                    // vectorise; rounded exactly as the decoded photon's position minus `at`.
-                    let mut d2s = [0f64; MAX_GROUP];
-                    for (d2, p) in d2s.iter_mut().zip(members) {
-                        let q = p.quantised();
-                        let dx = (frame.min[0] + q[0] as f64 * frame.scale[0]) - at[0];
-                        let dy = (frame.min[1] + q[1] as f64 * frame.scale[1]) - at[1];
-                        let dz = (frame.min[2] + q[2] as f64 * frame.scale[2]) - at[2];
-                        *d2 = dx * dx + dy * dy + dz * dz;
-                    }
-                    for (&d2, p) in d2s.iter().zip(members) {
-                        if !c.admits(d2) {
-                            continue;
-                        }
-                        // kNN keeps the packed photon: what the filter does not read of
-                        // its decoded copy is never computed once inlined.
-                        let photon = p.decode(&frame);
-                        if filter(&photon) {
-                            match c.limit {
-                                Some(k) => c.insert(k, d2, (*p, b as u32)),
-                                None => c.found.push(Neighbour { dist2: d2, photon }),
-                            }
-                        }
+                        c.found.push(Neighbour { dist2: d2, photon });
                     }
                 }
             }
         }
-        c.finish(&self.index);
+        if KNN {
+            c.finish_knn(&self.index);
+        } else {
+            found_sort(c.found);
+        }
         Ok(())
     }
 }
