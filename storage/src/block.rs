@@ -2,31 +2,44 @@
 //! with the bounds of each group of consecutive photons for pruning inside the block.
 //!
 //! Inside a block the photons are reordered into the leaves of a median-split kd-tree, each
-//! leaf a group of `group_photons` consecutive photons.
+//! leaf a group of `group_photons` consecutive photons; inside a group they are sorted
+//! along the group's widest axis (of its stored bounds), so the order is canonical and
+//! the sorted coordinate delta-codes well.
 //!
-//! Payload (before compression): the block's kd-tree, `2·groups − 1` nodes of
-//! [`GroupBounds`] in depth-first order (12 bytes: the high 16 bits of the minimum and
-//! maximum quantised coordinates under the node, u16 LE; a node over groups `[g0, g1)` has
-//! its left child over `[g0, g0 + (g1−g0)/2)` right after it, its right child after the left
-//! subtree), then `count × 22` bytes of [`PackedPhoton`]. Compressed blocks may have the photon bytes byte-plane
-//! shuffled first (all byte 0s, then all byte 1s, ...), which lines up the slowly varying
-//! high bytes of Morton-ordered coordinates for zstd.
+//! Payload (what raw blocks store and the cache holds): the block's kd-tree, `2·groups − 1`
+//! nodes of [`GroupBounds`] in depth-first order (12 bytes: the high 16 of the 24 bits of
+//! the minimum and maximum quantised coordinates under the node, u16 LE; a node over groups
+//! `[g0, g1)` has its left child over `[g0, g0 + (g1−g0)/2)` right after it, its right
+//! child after the left subtree), then the groups, each of `n` photons as fields one after
+//! another: `n` 24-bit x, `n` y, `n` z, `n` RGBE fluxes, `n` direction+flags words, `n`
+//! sources (19 bytes per photon, the fields of [`PackedPhoton`]). A query's distance loop
+//! reads three dense coordinate arrays.
+//!
+//! Compressed blocks with `shuffle` are transformed before zstd: in each group the sorted
+//! axis is stored as differences from the previous photon (the first from the group's
+//! lower bound) and the other two axes relative to the group's lower bound, so their high
+//! bytes are mostly zero; then every byte of the 19 is gathered into its own plane over
+//! the whole block (all x byte 0s, then all x byte 1s, ...).
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::codec::{pack, Frame, PackedPhoton, RECORD_BYTES};
+use crate::codec::{pack, u24, u24_bytes, Frame, PackedPhoton, Q_BITS, Q_LIMIT, RECORD_BYTES};
 use crate::error::{Error, Result};
 use crate::spill::SpillRec;
 
 /// Bytes of one group's bounds.
 pub const GROUP_BYTES: usize = 12;
 
+/// Low bits of a quantised coordinate below the 16 a [`GroupBounds`] keeps.
+const BOUND_SHIFT: u32 = Q_BITS - 16;
+
 /// How blocks are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Compression {
     /// Uncompressed: read zero-copy from the mapped file.
     Raw,
-    /// A zstd frame per block at `level` (1..=22), optionally byte-plane shuffled.
+    /// A zstd frame per block at `level` (1..=22), optionally delta-coded and byte-plane
+    /// shuffled first.
     Zstd { level: i32, shuffle: bool },
 }
 
@@ -42,7 +55,7 @@ impl Compression {
     }
 }
 
-/// Conservative bounds of a group in quantised space (high 16 bits of each coordinate).
+/// Conservative bounds of a group in quantised space (high 16 of each coordinate's 24 bits).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
 pub struct GroupBounds {
@@ -55,11 +68,40 @@ impl GroupBounds {
     /// monotone).
     #[inline]
     pub fn world_box(&self, frame: &Frame) -> ([f64; 3], [f64; 3]) {
-        let lo = self.lo.map(|b| (u16::from_le_bytes(b) as u32) << 16);
-        let hi = self
-            .hi
-            .map(|b| ((u16::from_le_bytes(b) as u32) << 16) | 0xffff);
-        (frame.dequantise(lo), frame.dequantise(hi))
+        (frame.dequantise(self.q_lo()), frame.dequantise(self.q_hi()))
+    }
+
+    /// The lowest quantised coordinates the bounds allow.
+    #[inline]
+    pub fn q_lo(&self) -> [u32; 3] {
+        self.lo
+            .map(|b| (u16::from_le_bytes(b) as u32) << BOUND_SHIFT)
+    }
+
+    /// The highest quantised coordinates the bounds allow.
+    #[inline]
+    pub fn q_hi(&self) -> [u32; 3] {
+        self.hi
+            .map(|b| ((u16::from_le_bytes(b) as u32) << BOUND_SHIFT) | ((1 << BOUND_SHIFT) - 1))
+    }
+
+    /// The axis a group's photons are sorted along: the widest (the lowest on ties).
+    pub fn sort_axis(&self) -> usize {
+        let w = [0, 1, 2].map(|a| u16::from_le_bytes(self.hi[a]) - u16::from_le_bytes(self.lo[a]));
+        let mut axis = 0;
+        for a in 1..3 {
+            if w[a] > w[axis] {
+                axis = a;
+            }
+        }
+        axis
+    }
+
+    fn of(lo: [u32; 3], hi: [u32; 3]) -> GroupBounds {
+        GroupBounds {
+            lo: lo.map(|v| ((v >> BOUND_SHIFT) as u16).to_le_bytes()),
+            hi: hi.map(|v| ((v >> BOUND_SHIFT) as u16).to_le_bytes()),
+        }
     }
 }
 
@@ -108,7 +150,7 @@ pub fn encode_block(
         }
     }
     let frame = Frame::spanning(min, max);
-    let packed: Vec<PackedPhoton> = recs
+    let mut packed: Vec<PackedPhoton> = recs
         .iter()
         .map(|r| pack(&frame, r.pos, r.flux, r.dir_flags, r.source))
         .collect();
@@ -116,7 +158,7 @@ pub fn encode_block(
     let leaves: Vec<([u32; 3], [u32; 3])> = packed
         .chunks(group)
         .map(|g| {
-            let (mut lo, mut hi) = ([u32::MAX; 3], [0u32; 3]);
+            let (mut lo, mut hi) = ([Q_LIMIT; 3], [0u32; 3]);
             for p in g {
                 let q = p.quantised();
                 for a in 0..3 {
@@ -132,19 +174,23 @@ pub fn encode_block(
     } else {
         emit_tree(&leaves, &mut payload)
     };
-    let records: &[u8] = bytemuck::cast_slice(&packed);
+    for (members, &(lo, hi)) in packed.chunks_mut(group).zip(&leaves) {
+        let axis = GroupBounds::of(lo, hi).sort_axis();
+        members.sort_unstable_by(|x, y| {
+            (x.quantised()[axis], bytemuck::bytes_of(x))
+                .cmp(&(y.quantised()[axis], bytemuck::bytes_of(y)))
+        });
+        write_group(members, &mut payload);
+    }
     let stored = match compression {
-        Compression::Raw => {
-            payload.extend_from_slice(records);
-            payload
-        }
+        Compression::Raw => payload,
         Compression::Zstd { level, shuffle } => {
-            if shuffle {
-                shuffle_into(records, &mut payload);
+            let input = if shuffle {
+                transform(&payload, recs.len(), group)
             } else {
-                payload.extend_from_slice(records);
-            }
-            zstd::bulk::compress(&payload, level)
+                payload
+            };
+            zstd::bulk::compress(&input, level)
                 .map_err(|e| Error::InvalidArgument(format!("zstd level {level}: {e}")))?
         }
     };
@@ -156,6 +202,118 @@ pub fn encode_block(
         min: frame.dequantise(qlo_all),
         max: frame.dequantise(qhi_all),
     })
+}
+
+/// Appends a group's photons field by field.
+fn write_group(members: &[PackedPhoton], out: &mut Vec<u8>) {
+    for a in 0..3 {
+        members.iter().for_each(|p| out.extend_from_slice(&p.q[a]));
+    }
+    members.iter().for_each(|p| out.extend_from_slice(&p.flux));
+    members
+        .iter()
+        .for_each(|p| out.extend_from_slice(&p.dir_flags));
+    members
+        .iter()
+        .for_each(|p| out.extend_from_slice(&p.source));
+}
+
+/// The tree node of each group's leaf, in group order.
+fn leaf_nodes(groups: usize) -> Vec<u32> {
+    fn rec(node: u32, g0: u32, g1: u32, out: &mut Vec<u32>) {
+        if g1 - g0 == 1 {
+            out.push(node);
+        } else {
+            let gl = g0 + left_groups((g1 - g0) as usize) as u32;
+            rec(node + 1, g0, gl, out);
+            rec(node + 2 * (gl - g0), gl, g1, out);
+        }
+    }
+    let mut out = Vec::with_capacity(groups);
+    if groups > 0 {
+        rec(0, 0, groups as u32, &mut out);
+    }
+    out
+}
+
+/// The delta-coded, byte-plane shuffled form of a payload (see the module doc).
+fn transform(payload: &[u8], count: usize, group: usize) -> Vec<u8> {
+    let mut out = vec![0u8; payload.len()];
+    let Some(view) = BlockView::new(payload, count, group) else {
+        return payload.to_vec();
+    };
+    let tree = view.nodes.len() * GROUP_BYTES;
+    out[..tree].copy_from_slice(&payload[..tree]);
+    let planes = &mut out[tree..];
+    let leaves = leaf_nodes(view.groups());
+    for (g, &leaf) in leaves.iter().enumerate() {
+        let bounds = &view.nodes[leaf as usize];
+        let (lo, axis) = (bounds.q_lo(), bounds.sort_axis());
+        let gv = view.group(g);
+        let mut prev = lo[axis];
+        for i in 0..gv.len() {
+            let at = g * group + i;
+            let mut q = gv.quantised(i);
+            for (a, v) in q.iter_mut().enumerate() {
+                let base = if a == axis { prev } else { lo[a] };
+                if a == axis {
+                    prev = *v;
+                }
+                *v = v.wrapping_sub(base) & Q_LIMIT;
+            }
+            let p = gv.packed(i);
+            let mut rec = [0u8; RECORD_BYTES];
+            for a in 0..3 {
+                rec[3 * a..3 * a + 3].copy_from_slice(&u24_bytes(q[a]));
+            }
+            rec[9..13].copy_from_slice(&p.flux);
+            rec[13..17].copy_from_slice(&p.dir_flags);
+            rec[17..19].copy_from_slice(&p.source);
+            for (plane, &byte) in rec.iter().enumerate() {
+                planes[plane * count + at] = byte;
+            }
+        }
+    }
+    out
+}
+
+/// Undoes [`transform`]; `None` when the length does not match.
+pub fn untransform(stream: &[u8], count: usize, group: usize) -> Option<Vec<u8>> {
+    if group == 0 || stream.len() != payload_len(count, group) {
+        return None;
+    }
+    let tree = tree_nodes(count, group) * GROUP_BYTES;
+    let nodes: &[GroupBounds] = bytemuck::try_cast_slice(&stream[..tree]).ok()?;
+    let planes = &stream[tree..];
+    let mut out = Vec::with_capacity(stream.len());
+    out.extend_from_slice(&stream[..tree]);
+    let mut members = Vec::with_capacity(group);
+    for (g, &leaf) in leaf_nodes(count.div_ceil(group)).iter().enumerate() {
+        let bounds = nodes.get(leaf as usize)?;
+        let (lo, axis) = (bounds.q_lo(), bounds.sort_axis());
+        let mut prev = lo[axis];
+        members.clear();
+        for at in g * group..((g + 1) * group).min(count) {
+            let byte = |plane: usize| planes[plane * count + at];
+            let mut p = PackedPhoton::zeroed();
+            for a in 0..3 {
+                let d = u24([byte(3 * a), byte(3 * a + 1), byte(3 * a + 2)]);
+                let v = if a == axis {
+                    prev = prev.wrapping_add(d) & Q_LIMIT;
+                    prev
+                } else {
+                    lo[a].wrapping_add(d) & Q_LIMIT
+                };
+                p.q[a] = u24_bytes(v);
+            }
+            p.flux = [9, 10, 11, 12].map(byte);
+            p.dir_flags = [13, 14, 15, 16].map(byte);
+            p.source = [17, 18].map(byte);
+            members.push(p);
+        }
+        write_group(&members, &mut out);
+    }
+    Some(out)
 }
 
 /// Appends the depth-first tree over `leaves` and returns the bounds of them all.
@@ -173,10 +331,7 @@ fn emit_tree(leaves: &[([u32; 3], [u32; 3])], out: &mut Vec<u8>) -> ([u32; 3], [
             [0, 1, 2].map(|a| lhi[a].max(rhi[a])),
         )
     };
-    let b = GroupBounds {
-        lo: lo.map(|v| ((v >> 16) as u16).to_le_bytes()),
-        hi: hi.map(|v| ((v >> 16) as u16).to_le_bytes()),
-    };
+    let b = GroupBounds::of(lo, hi);
     out[at..at + GROUP_BYTES].copy_from_slice(bytemuck::bytes_of(&b));
     (lo, hi)
 }
@@ -210,33 +365,15 @@ fn kd_order(recs: &mut [SpillRec], group: usize) {
     kd_order(right, group);
 }
 
-/// Appends `records` byte-plane shuffled.
-fn shuffle_into(records: &[u8], out: &mut Vec<u8>) {
-    let n = records.len() / RECORD_BYTES;
-    for plane in 0..RECORD_BYTES {
-        out.extend((0..n).map(|i| records[i * RECORD_BYTES + plane]));
-    }
-}
-
-/// Appends the records of byte-plane shuffled `planes` (undoes [`shuffle_into`]): written
-/// record by record, read from 22 sequential streams.
-pub fn unshuffle_into(planes: &[u8], out: &mut Vec<u8>) {
-    let n = planes.len() / RECORD_BYTES;
-    let at = out.len();
-    out.resize(at + n * RECORD_BYTES, 0);
-    for (i, rec) in out[at..].chunks_exact_mut(RECORD_BYTES).enumerate() {
-        for (plane, byte) in rec.iter_mut().enumerate() {
-            *byte = planes[plane * n + i];
-        }
-    }
-}
-
-/// The decoded view of a block payload.
+/// The view of a block payload.
 #[derive(Clone, Copy)]
 pub struct BlockView<'a> {
     /// The in-block kd-tree, depth first.
     pub nodes: &'a [GroupBounds],
-    pub photons: &'a [PackedPhoton],
+    /// The groups, field by field.
+    data: &'a [u8],
+    count: usize,
+    group: usize,
 }
 
 impl<'a> BlockView<'a> {
@@ -245,10 +382,93 @@ impl<'a> BlockView<'a> {
         if group == 0 || payload.len() != payload_len(count, group) {
             return None;
         }
-        let (g, p) = payload.split_at(tree_nodes(count, group) * GROUP_BYTES);
+        let (g, data) = payload.split_at(tree_nodes(count, group) * GROUP_BYTES);
         Some(BlockView {
             nodes: bytemuck::try_cast_slice(g).ok()?,
-            photons: bytemuck::try_cast_slice(p).ok()?,
+            data,
+            count,
+            group,
         })
+    }
+
+    /// Photons in the block.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// True for a block without photons.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// Groups in the block.
+    pub fn groups(&self) -> usize {
+        self.count.div_ceil(self.group)
+    }
+
+    /// Group `g` (< `groups()`).
+    #[inline]
+    pub fn group(&self, g: usize) -> GroupView<'a> {
+        let start = g * self.group;
+        let n = self.group.min(self.count - start);
+        GroupView {
+            n,
+            bytes: &self.data[start * RECORD_BYTES..(start + n) * RECORD_BYTES],
+        }
+    }
+}
+
+/// One group's photons, field by field.
+#[derive(Clone, Copy)]
+pub struct GroupView<'a> {
+    n: usize,
+    bytes: &'a [u8],
+}
+
+impl<'a> GroupView<'a> {
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The 24-bit coordinates of axis `a`, 3 bytes per photon.
+    #[inline]
+    pub fn coords(&self, a: usize) -> &'a [u8] {
+        &self.bytes[3 * a * self.n..3 * (a + 1) * self.n]
+    }
+
+    /// Axis `a`'s coordinates and one byte more (of the next field), so each can be read
+    /// as 4 bytes.
+    #[inline]
+    pub fn coords_padded(&self, a: usize) -> &'a [u8] {
+        &self.bytes[3 * a * self.n..3 * (a + 1) * self.n + 1]
+    }
+
+    /// Photon `i`'s quantised position.
+    #[inline]
+    pub fn quantised(&self, i: usize) -> [u32; 3] {
+        [0, 1, 2].map(|a| {
+            let c = &self.coords(a)[3 * i..3 * i + 3];
+            u24([c[0], c[1], c[2]])
+        })
+    }
+
+    /// Photon `i`'s record.
+    #[inline]
+    pub fn packed(&self, i: usize) -> PackedPhoton {
+        let (n, b) = (self.n, self.bytes);
+        let field =
+            |offset: usize, width: usize| &b[offset * n + width * i..offset * n + width * (i + 1)];
+        let mut p = PackedPhoton::zeroed();
+        for a in 0..3 {
+            p.q[a].copy_from_slice(field(3 * a, 3));
+        }
+        p.flux.copy_from_slice(field(9, 4));
+        p.dir_flags.copy_from_slice(field(13, 4));
+        p.source.copy_from_slice(field(17, 2));
+        p
     }
 }

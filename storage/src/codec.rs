@@ -1,17 +1,22 @@
 //! The stored photon record and its encodings (explicit little-endian, alignment 1).
 //!
-//! [`PackedPhoton`] is 22 bytes (RADIANCE: 27 bytes on disk, 24 in memory):
+//! [`PackedPhoton`] is 19 bytes (RADIANCE: 27 bytes on disk, 24 in memory):
 //!
 //! | bytes | field | encoding |
 //! |-------|-------|----------|
-//! | 0..12 | position | 3 × u32 LE, quantised in the block's frame: `p = min + q·scale`, `scale = extent / (2³²−1)` |
-//! | 12..16 | flux | RGBE: three 8-bit mantissas sharing an 8-bit exponent (RADIANCE's COLR range) |
-//! | 16..20 | direction + flags | u32 LE: bits 0..14 and 14..28 are the octahedral code of the normal (or incident direction), bits 28..32 the flags |
-//! | 20..22 | source | u16 LE emitting source index |
+//! | 0..9 | position | 3 × 24-bit LE, quantised in the block's frame: `p = min + q·scale`, `scale = extent / (2²⁴−1)` |
+//! | 9..13 | flux | RGBE: three 8-bit mantissas sharing an 8-bit exponent (RADIANCE's COLR range) |
+//! | 13..17 | direction + flags | u32 LE: bits 0..14 and 14..28 are the octahedral code of the normal (or incident direction), bits 28..32 the flags |
+//! | 17..19 | source | u16 LE emitting source index |
+//!
+//! In a block the records are stored as groups of fields (see [`crate::block`]); this
+//! struct is the record of one photon as a query carries it.
 //!
 //! Error bounds (tested below): position ≤ `scale/2` per axis plus a few ulps of the
-//! coordinate's magnitude, i.e. about 1.2e-10 of the block's extent whatever the scene's
-//! scale; flux ≤ 0.5/127.75 ≈ 2⁻⁸ of the largest channel (RGBE was chosen over three f16: 4 bytes instead
+//! coordinate's magnitude, i.e. 3.0e-8 of the block's extent whatever the scene's scale
+//! (format version 1 kept 32 bits, 1.2e-10: the 8 extra bits per axis were incompressible
+//! noise, 2 of its 11.5 bytes per photon compressed, and finer than f32 world coordinates
+//! wherever a block is smaller than its distance from the origin); flux ≤ 0.5/127.75 ≈ 2⁻⁸ of the largest channel (RGBE was chosen over three f16: 4 bytes instead
 //! of 6 and RADIANCE's full exponent range, where f16 would underflow per-photon fluxes below
 //! 6e-8 W); direction ≤ 4e-4 rad (0.023°).
 
@@ -20,10 +25,16 @@ use bytemuck::{Pod, Zeroable};
 use crate::photon::{Photon, PhotonFlags};
 
 /// Bytes of one stored photon.
-pub const RECORD_BYTES: usize = 22;
+pub const RECORD_BYTES: usize = 19;
+
+/// Bits of a quantised coordinate.
+pub const Q_BITS: u32 = 24;
 
 /// The largest quantised coordinate.
-pub const Q_MAX: f64 = u32::MAX as f64;
+pub const Q_LIMIT: u32 = (1 << Q_BITS) - 1;
+
+/// The largest quantised coordinate, as a float.
+pub const Q_MAX: f64 = Q_LIMIT as f64;
 
 const OCT_BITS: u32 = 14;
 // Even, so that 0 (and with it the axes) is exactly representable.
@@ -35,7 +46,7 @@ const OCT_MASK: u32 = (1 << OCT_BITS) - 1;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
 pub struct PackedPhoton {
-    pub q: [[u8; 4]; 3],
+    pub q: [[u8; 3]; 3],
     pub flux: [u8; 4],
     pub dir_flags: [u8; 4],
     pub source: [u8; 2],
@@ -47,11 +58,7 @@ impl PackedPhoton {
     /// The quantised position.
     #[inline]
     pub fn quantised(&self) -> [u32; 3] {
-        [
-            u32::from_le_bytes(self.q[0]),
-            u32::from_le_bytes(self.q[1]),
-            u32::from_le_bytes(self.q[2]),
-        ]
+        self.q.map(u24)
     }
 
     /// The full photon, given the block's frame.
@@ -66,6 +73,19 @@ impl PackedPhoton {
             flags: (dir_flags >> 28) as u8,
         }
     }
+}
+
+/// A 24-bit little-endian value.
+#[inline(always)]
+pub fn u24(b: [u8; 3]) -> u32 {
+    b[0] as u32 | (b[1] as u32) << 8 | (b[2] as u32) << 16
+}
+
+/// The 3 low bytes of `v`, little-endian.
+#[inline(always)]
+pub fn u24_bytes(v: u32) -> [u8; 3] {
+    let b = v.to_le_bytes();
+    [b[0], b[1], b[2]]
 }
 
 /// The quantisation frame of a block: origin and step per axis.
@@ -122,7 +142,7 @@ pub fn pack(
 ) -> PackedPhoton {
     let q = frame.quantise(pos);
     PackedPhoton {
-        q: [q[0].to_le_bytes(), q[1].to_le_bytes(), q[2].to_le_bytes()],
+        q: q.map(u24_bytes),
         flux,
         dir_flags: dir_flags.to_le_bytes(),
         source: source.to_le_bytes(),
@@ -232,8 +252,8 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     #[test]
-    fn record_is_22_bytes_align_1() {
-        assert_eq!(std::mem::size_of::<PackedPhoton>(), 22);
+    fn record_is_19_bytes_align_1() {
+        assert_eq!(std::mem::size_of::<PackedPhoton>(), 19);
         assert_eq!(std::mem::align_of::<PackedPhoton>(), 1);
     }
 
@@ -315,7 +335,7 @@ mod tests {
                 let bound = f.scale[0] * 0.5 + 4.0 * f64::EPSILON * magnitude;
                 for a in 0..3 {
                     assert!((r[a] - p[a]).abs() <= bound, "{p:?} -> {r:?} bound {bound}");
-                    assert!(r[a] >= f.min[a] && r[a] <= f.dequantise([u32::MAX; 3])[a]);
+                    assert!(r[a] >= f.min[a] && r[a] <= f.dequantise([Q_LIMIT; 3])[a]);
                 }
             }
         }

@@ -26,7 +26,7 @@ pub enum Error {
     #[error("{}: checksum mismatch in {part}; the file is corrupt: rebuild the map or restore a good copy", path.display())]
     ChecksumMismatch { path: PathBuf, part: String },
     /// The file was written by a format version this build cannot read.
-    #[error("{}: photon map format version {found} is not supported (this build reads version {supported}); rebuild the map with this version", path.display())]
+    #[error("{}: photon map format version {found} is not supported (this build reads version {supported}); rebuild the map with this mkpmap", path.display())]
     UnsupportedVersion {
         path: PathBuf,
         found: u32,

@@ -12,7 +12,7 @@
 //! MEAN_DISTANCE=d                             RMS distance of photons from the centre of gravity
 //! COMPRESSION=raw | zstd:L | zstd:L+shuffle
 //! BLOCKS=n
-//! RADPHOTON_PMAP_VERSION=1
+//! RADPHOTON_PMAP_VERSION=2
 //! <empty line>
 //! preamble   192 bytes  "RPHOTMAP", version u32, kind u8, compression u8, zstd level i8,
 //!                       shuffle u8, photon count u64, block count u64, photons per block u32,
@@ -47,7 +47,7 @@ use crate::error::{io_err, Error, Result};
 use crate::photon::MapKind;
 
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 const PREAMBLE_MAGIC: &[u8; 8] = b"RPHOTMAP";
 const FOOTER_MAGIC: &[u8; 8] = b"RPHOTEND";
 pub const PREAMBLE_BYTES: usize = 192;

@@ -9,10 +9,9 @@ use std::sync::Arc;
 use memmap2::Mmap;
 use zstd::bulk::Decompressor;
 
-use crate::block::{unshuffle_into, BlockView, Compression};
+use crate::block::{untransform, BlockView, Compression};
 use crate::cache::{BlockCache, CacheOptions, CacheStats};
 use crate::checksum::checksum64;
-use crate::codec::RECORD_BYTES;
 use crate::error::{io_err, Error, Result};
 use crate::format::{parse, IndexEntry, MapHeader, Node};
 use crate::photon::Photon;
@@ -207,11 +206,8 @@ impl PhotonMap {
             if !shuffled {
                 return Ok(std::mem::take(out));
             }
-            let groups = len - e.count as usize * RECORD_BYTES;
-            let mut payload = Vec::with_capacity(len);
-            payload.extend_from_slice(&out[..groups]);
-            unshuffle_into(&out[groups..], &mut payload);
-            Ok(payload)
+            untransform(out, e.count as usize, self.header.group_photons as usize)
+                .ok_or_else(|| fail("the block's layout does not match its index entry".into()))
         })
     }
 
@@ -242,7 +238,10 @@ impl PhotonMap {
         let bytes = self.block_bytes(block)?;
         let view = self.view(block, &bytes)?;
         let frame = self.index[block].frame;
-        out.extend(view.photons.iter().map(|p| p.decode(&frame)));
+        for g in 0..view.groups() {
+            let gv = view.group(g);
+            out.extend((0..gv.len()).map(|i| gv.packed(i).decode(&frame)));
+        }
         Ok(())
     }
 

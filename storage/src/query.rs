@@ -13,14 +13,13 @@
 //! still allocates its block).
 
 use crate::block::left_groups;
-use crate::codec::PackedPhoton;
+use crate::codec::Q_LIMIT;
 use crate::error::{Error, Result};
-use crate::format::IndexEntry;
 use crate::map::{BlockBytes, PhotonMap};
 use crate::photon::Photon;
 
-/// The largest group handled by the stack buffer of the leaf loop.
-const MAX_GROUP: usize = 256;
+/// Photons of a group whose distances the leaf loop computes at once.
+const CHUNK: usize = 64;
 
 /// One photon found, with its squared distance to the query point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,8 +32,7 @@ pub struct Neighbour {
 #[derive(Debug, Default)]
 pub struct Neighbours {
     found: Vec<Neighbour>,
-    heap: Vec<(f64, u32)>,
-    slots: Vec<Candidate>,
+    heap: Vec<Candidate>,
     queue: Vec<Entry>,
     stats: QueryStats,
 }
@@ -106,12 +104,9 @@ fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 }
 
-/// A kNN candidate: still packed, with its block, so only the k survivors are decoded.
-#[derive(Debug, Clone, Copy)]
-struct Candidate {
-    block: u32,
-    packed: PackedPhoton,
-}
+/// A kNN candidate: squared distance, block and photon index in the block. Only the k
+/// survivors are decoded, at the end.
+type Candidate = (f64, u32, u32);
 
 /// A queued subtree: a block-tree node (`block == BLOCK_TREE`, `node` its index) or a node
 /// of block `block`'s group tree over groups `[g0, g1)`; `d2` is its box's distance.
@@ -172,10 +167,8 @@ fn queue_pop(q: &mut Vec<Entry>) -> Option<Entry> {
 struct Collector<'a> {
     /// Radius search results.
     found: &'a mut Vec<Neighbour>,
-    /// kNN: a max-heap of (squared distance, slot); candidates stay put in their slots, so
-    /// a sift moves 16 bytes, not a whole photon.
-    heap: &'a mut Vec<(f64, u32)>,
-    slots: &'a mut Vec<Candidate>,
+    /// kNN: a max-heap of candidates by distance.
+    heap: &'a mut Vec<Candidate>,
     /// The kNN heap holds k photons.
     full: bool,
     /// The squared search radius: the caller's until the heap is full, then the k-th's.
@@ -196,12 +189,11 @@ impl Collector<'_> {
 
     /// Adds a kNN candidate.
     #[inline]
-    fn insert(&mut self, k: usize, dist2: f64, c: Candidate) {
+    fn insert(&mut self, k: usize, c: Candidate) {
         let h = &mut *self.heap;
+        let dist2 = c.0;
         if h.len() < k {
-            let slot = self.slots.len() as u32;
-            self.slots.push(c);
-            h.push((dist2, slot));
+            h.push(c);
             let mut i = h.len() - 1;
             while i > 0 {
                 let parent = (i - 1) / 2;
@@ -211,7 +203,7 @@ impl Collector<'_> {
                 h[i] = h[parent];
                 i = parent;
             }
-            h[i] = (dist2, slot);
+            h[i] = c;
             if h.len() >= k {
                 self.full = true;
                 self.bound = h[0].0;
@@ -219,8 +211,6 @@ impl Collector<'_> {
         } else {
             // Replace the root: move the hole down along the larger child, one comparison
             // per level against the new entry, writing each entry once.
-            let slot = h[0].1;
-            self.slots[slot as usize] = c;
             let n = h.len();
             let mut i = 0;
             loop {
@@ -236,29 +226,9 @@ impl Collector<'_> {
                 h[i] = h[big];
                 i = big;
             }
-            h[i] = (dist2, slot);
+            h[i] = c;
             self.bound = h[0].0;
         }
-    }
-
-    /// Moves the kNN heap into the result list, decoding its photons, nearest first.
-    fn finish_knn(self, index: &[IndexEntry]) {
-        let slots = &*self.slots;
-        // Ties in distance are ordered by their stored bits, so the order is a property of
-        // the map's photons, not of the traversal.
-        self.heap.sort_unstable_by(|a, b| {
-            a.0.total_cmp(&b.0).then_with(|| {
-                let (ca, cb) = (&slots[a.1 as usize], &slots[b.1 as usize]);
-                (ca.packed.q, ca.block).cmp(&(cb.packed.q, cb.block))
-            })
-        });
-        self.found.extend(self.heap.iter().map(|&(dist2, slot)| {
-            let c = &slots[slot as usize];
-            Neighbour {
-                dist2,
-                photon: c.packed.decode(&index[c.block as usize].frame),
-            }
-        }));
     }
 }
 
@@ -319,13 +289,11 @@ impl PhotonMap {
         let Neighbours {
             found,
             heap,
-            slots,
             queue,
             stats,
         } = out;
         found.clear();
         heap.clear();
-        slots.clear();
         queue.clear();
         stats.queries += 1;
         if !at.iter().all(|c| c.is_finite()) || max_dist2.is_nan() || max_dist2 < 0.0 {
@@ -341,12 +309,10 @@ impl PhotonMap {
             let n = k.min(self.header.photon_count as usize);
             found.reserve(n);
             heap.reserve(n);
-            slots.reserve(n);
         }
         let mut c = Collector {
             found,
             heap,
-            slots,
             full: false,
             bound: max_dist2,
         };
@@ -478,39 +444,41 @@ impl PhotonMap {
                 continue;
             }
             stats.groups += 1;
-            let start = e.g0 as usize * group;
-            let end = (start + group).min(view.photons.len());
-            for members in view.photons[start..end].chunks(MAX_GROUP) {
-                // Distances of the whole group first, in a loop the compiler can
-                // vectorise; rounded exactly as the decoded photon's position minus `at`.
-                let mut d2s = [0f64; MAX_GROUP];
-                for (d2, p) in d2s.iter_mut().zip(members) {
-                    let q = p.quantised();
+            let gv = view.group(e.g0 as usize);
+            for c0 in (0..gv.len()).step_by(CHUNK) {
+                let c1 = (c0 + CHUNK).min(gv.len());
+                // Distances of the chunk first, in a loop over three dense coordinate
+                // arrays; rounded exactly as the decoded photon's position minus `at`.
+                let mut d2s = [0f64; CHUNK];
+                // Each coordinate read as 4 bytes, the next field's first byte masked off
+                // (z's last is followed by the fluxes).
+                let words = |a: usize| {
+                    gv.coords_padded(a)[3 * c0..3 * c1 + 1]
+                        .windows(4)
+                        .step_by(3)
+                        .map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]) & Q_LIMIT)
+                };
+                for (d2, ((qx, qy), qz)) in d2s.iter_mut().zip(words(0).zip(words(1)).zip(words(2)))
+                {
+                    let q = [qx, qy, qz];
                     let dx = (frame.min[0] + q[0] as f64 * frame.scale[0]) - at[0];
                     let dy = (frame.min[1] + q[1] as f64 * frame.scale[1]) - at[1];
                     let dz = (frame.min[2] + q[2] as f64 * frame.scale[2]) - at[2];
                     *d2 = dx * dx + dy * dy + dz * dz;
                 }
-                for (&d2, p) in d2s.iter().zip(members) {
+                for (i, &d2) in (c0..c1).zip(&d2s) {
                     if !c.admits(d2) {
                         continue;
                     }
                     stats.admitted += 1;
                     // Decoded only for the filter: what it does not read is never
-                    // computed once inlined; kNN keeps the packed photon.
-                    let photon = p.decode(frame);
+                    // computed once inlined; kNN keeps the photon's place.
+                    let photon = gv.packed(i).decode(frame);
                     if !filter(&photon) {
                         continue;
                     }
                     if KNN {
-                        c.insert(
-                            k,
-                            d2,
-                            Candidate {
-                                block: e.block,
-                                packed: *p,
-                            },
-                        );
+                        c.insert(k, (d2, e.block, (e.g0 as usize * group + i) as u32));
                     } else {
                         c.found.push(Neighbour { dist2: d2, photon });
                     }
@@ -518,7 +486,29 @@ impl PhotonMap {
             }
         }
         if KNN {
-            c.finish_knn(&self.index);
+            // Nearest first; ties in distance by place in the map, so the order is a
+            // property of the map, not of the traversal.
+            c.heap.sort_unstable_by(|a, b| {
+                a.0.total_cmp(&b.0)
+                    .then_with(|| (a.1, a.2).cmp(&(b.1, b.2)))
+            });
+            for &(dist2, block, i) in c.heap.iter() {
+                let b = block as usize;
+                let fetched;
+                let bytes = match open.iter().find(|o| o.0 == block) {
+                    Some((_, Some(bytes))) => bytes,
+                    _ => {
+                        fetched = self.block_bytes(b)?;
+                        &fetched
+                    }
+                };
+                let view = self.view(b, bytes)?;
+                let gv = view.group(i as usize / group);
+                c.found.push(Neighbour {
+                    dist2,
+                    photon: gv.packed(i as usize % group).decode(&self.index[b].frame),
+                });
+            }
         } else {
             found_sort(c.found);
         }

@@ -153,8 +153,9 @@ fn round_trip_keeps_every_photon_within_its_encoding_bounds() {
             map.knn(p.pos, 1, f64::INFINITY, |_| true, &mut out)
                 .unwrap();
             let q = out.as_slice()[0].photon;
-            // Block extent <= 5: quantisation error <= 5 * 2^-33 + ulps; 1e-9 is generous.
-            assert!(out.as_slice()[0].dist2 < 1e-18, "{p:?} -> {q:?}");
+            // Block extent <= 5: quantisation error <= 5 * 2^-25 = 1.5e-7 per axis + ulps,
+            // so the distance is below 3e-7 (squared 9e-14).
+            assert!(out.as_slice()[0].dist2 < 9e-14, "{p:?} -> {q:?}");
             assert_eq!((q.source, q.flags), (p.source, p.flags));
             for a in 0..3 {
                 assert!((q.flux[a] - p.flux[a]).abs() <= 0.5 / 127.75 * 1.0001);
@@ -309,7 +310,7 @@ fn tiny_and_huge_scales_match_brute_force() {
         // Decoded positions stay within the quantisation bound of the pushed ones.
         map.knn(photons[0].pos, 1, f64::INFINITY, |_| true, &mut out)
             .unwrap();
-        let bound = extent * 2f64.powi(-32) + 8.0 * f64::EPSILON * (origin.abs() + extent);
+        let bound = extent * 2f64.powi(-24) + 8.0 * f64::EPSILON * (origin.abs() + extent);
         assert!(
             out.as_slice()[0].dist2.sqrt() <= bound * 3f64.sqrt(),
             "{} > {bound}",
@@ -542,18 +543,22 @@ fn foreign_and_future_files_are_refused_with_a_reason() {
         open_err(&other),
         "MAP: not a radphoton photon map (its FORMAT is 32-bit_rle_rgbe)"
     );
-    // A future version (footer rewritten with a valid checksum).
+    // A map of format version 1 (before the 19-byte record) and a future version: the
+    // footer rewritten with a valid checksum, as such a file's own would be.
     let path = sample_map(dir.path(), Compression::Raw);
-    let mut b = std::fs::read(&path).unwrap();
-    let f = b.len() - 64;
-    b[f + 8..f + 12].copy_from_slice(&2u32.to_le_bytes());
-    let sum = radphoton_storage::checksum::checksum64(&b[f..f + 56]);
-    b[f + 56..].copy_from_slice(&sum.to_le_bytes());
-    std::fs::write(&path, &b).unwrap();
-    assert_eq!(
-        open_err(&path),
-        "MAP: photon map format version 2 is not supported (this build reads version 1); rebuild the map with this version"
-    );
+    let good = std::fs::read(&path).unwrap();
+    for version in [1u32, 3] {
+        let mut b = good.clone();
+        let f = b.len() - 64;
+        b[f + 8..f + 12].copy_from_slice(&version.to_le_bytes());
+        let sum = radphoton_storage::checksum::checksum64(&b[f..f + 56]);
+        b[f + 56..].copy_from_slice(&sum.to_le_bytes());
+        std::fs::write(&path, &b).unwrap();
+        assert_eq!(
+            open_err(&path),
+            format!("MAP: photon map format version {version} is not supported (this build reads version 2); rebuild the map with this mkpmap")
+        );
+    }
 }
 
 #[test]
