@@ -457,7 +457,7 @@ impl<'a> GroupView<'a> {
     }
 
     /// Photon `i`'s record.
-    #[inline]
+    #[inline(always)]
     pub fn packed(&self, i: usize) -> PackedPhoton {
         let (n, b) = (self.n, self.bytes);
         let field =

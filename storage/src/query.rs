@@ -188,7 +188,7 @@ impl Collector<'_> {
     }
 
     /// Adds a kNN candidate.
-    #[inline]
+    #[inline(always)]
     fn insert(&mut self, k: usize, c: Candidate) {
         let h = &mut *self.heap;
         let dist2 = c.0;
@@ -488,10 +488,8 @@ impl PhotonMap {
         if KNN {
             // Nearest first; ties in distance by place in the map, so the order is a
             // property of the map, not of the traversal.
-            c.heap.sort_unstable_by(|a, b| {
-                a.0.total_cmp(&b.0)
-                    .then_with(|| (a.1, a.2).cmp(&(b.1, b.2)))
-            });
+            // Non-negative distances order as their bits.
+            c.heap.sort_unstable_by_key(|&(d2, block, i)| (d2.to_bits(), block, i));
             for &(dist2, block, i) in c.heap.iter() {
                 let b = block as usize;
                 let fetched;
