@@ -63,6 +63,9 @@ pub struct PrecomputeSpec {
     pub min_bandwidth: Option<usize>,
     /// `-apP`/`-apf`: the fraction of global photons that is precomputed and kept.
     pub fraction: f64,
+    /// `-appt`: the irradiance threshold bounding the search radius (see
+    /// [`precompute`]); None for no bound.
+    pub threshold: Option<f64>,
 }
 
 /// One map to build: its kind, file and target photon count.

@@ -25,6 +25,8 @@ struct Options {
     params: DistribParams,
     /// -apP / -apf.
     precompute_fraction: f64,
+    /// -appt (None: no threshold).
+    precompute_threshold: Option<f64>,
     /// Virtual sensors (-aps, -apS).
     sensors: Vec<String>,
     /// -e: diagnostics file.
@@ -44,6 +46,7 @@ fn defaults() -> Options {
         maps: Vec::new(),
         params: DistribParams::default(),
         precompute_fraction: 0.25,
+        precompute_threshold: None,
         sensors: Vec::new(),
         diagnostics: None,
         partition: 0.01,
@@ -126,11 +129,16 @@ fn parse(args: &mut ArgCursor) -> Result<Options> {
                     bandwidth: max,
                     min_bandwidth: min,
                     fraction: 0.0,
+                    threshold: None,
                 });
                 o.maps.push(m);
             }
             "-appt" => {
-                let _threshold: f64 = args.value(&opt)?;
+                let v: f64 = args.value(&opt)?;
+                if !(v >= 0.0 && v.is_finite()) {
+                    bail!("bad value {v} for option -appt: expected an irradiance >= 0 (0: no threshold)");
+                }
+                o.precompute_threshold = (v > 0.0).then_some(v);
             }
             // The manual's `-apd frac` (prepass fraction) or the current `-apd file n`
             // (direct photons): a number can only be the former.
@@ -242,6 +250,7 @@ fn parse(args: &mut ArgCursor) -> Result<Options> {
     for m in &mut o.maps {
         if let Some(spec) = &mut m.precompute {
             spec.fraction = o.precompute_fraction;
+            spec.threshold = o.precompute_threshold;
         }
     }
     let rest = args.rest();
