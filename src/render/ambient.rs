@@ -6,6 +6,17 @@
 //! RADIANCE (`-aa 0`). Beyond `-ab` bounces, or when every sample falls below the weight
 //! limit, the ambient value `-av` stands in.
 //!
+//! With photon maps (RADIANCE's photon mapping mode, `crate::gather`): a hit reached
+//! through an ambient ray (ambient depth > 0), or any hit with `-ab` < 0 (direct
+//! visualisation), takes its ambient value from the global map (the precomputed one when
+//! loaded) with no further sampling; a primary hit with `-ab` >= 1 samples the hemisphere
+//! once, and those rays end at global photon lookups (final gather). The caustic map is
+//! looked up at hits of ambient depth 0 (primary rays and their specular children), or at
+//! every depth when no global map is loaded, and added. As in RADIANCE, caustic light
+//! reaching a surface seen only through an ambient ray is not counted when a global map
+//! is loaded (the global map holds no caustic photons when a caustic map was built
+//! beside it). Photon irradiance is divided by pi: this returns radiance.
+//!
 //! Not yet supported: the irradiance cache (`-aa -ar`), ambient super-sampling `-as`
 //! (accepted, no effect: the stratified estimate is used as is) and the `-aw` running
 //! average (the `-av` value is used unweighted).
@@ -21,6 +32,32 @@ impl Tracer {
     /// Mean radiance arriving over the cosine-weighted hemisphere of `lobe` (irradiance
     /// divided by pi), which the lobe's weight multiplies.
     pub(crate) fn ambient(
+        &self,
+        hit: &Hit,
+        lobe: &AmbientLobe,
+        st: &RayState,
+        excluded: bool,
+        rng: &mut SampleRng,
+    ) -> Rgb {
+        let a = &self.params().ambient;
+        if let (Some(maps), false) = (self.photon_maps(), excluded) {
+            let pos = hit.point.to_array();
+            let normal = lobe.normal.to_array();
+            let global = maps.has_global();
+            let mut value = Rgb::BLACK;
+            if maps.has_caustic() && (st.ambient_depth == 0 || !global) {
+                value += Rgb::from_slice(&maps.caustic_irradiance(pos, normal)) / PI;
+            }
+            if global && (st.ambient_depth > 0 || a.bounces < 0) {
+                return value + Rgb::from_slice(&maps.global_irradiance(pos, normal)) / PI;
+            }
+            return value + self.sampled_ambient(hit, lobe, st, excluded, rng);
+        }
+        self.sampled_ambient(hit, lobe, st, excluded, rng)
+    }
+
+    /// RADIANCE Classic's ambient value: the stratified hemisphere estimate.
+    fn sampled_ambient(
         &self,
         hit: &Hit,
         lobe: &AmbientLobe,

@@ -80,6 +80,8 @@ pub struct RenderParams {
     pub uncorrelated: bool,
     /// `-am`: maximum photon search radius (0 = automatic).
     pub photon_max_radius: f64,
+    /// `-ap`, `-apg`, `-apc`, ...: photon maps to gather from (see [`crate::gather`]).
+    pub photon: crate::gather::PhotonOptions,
     /// `-n`: worker threads.
     pub threads: usize,
     /// `-w`: warnings printed.
@@ -126,6 +128,7 @@ impl RenderParams {
             irradiance: false,
             uncorrelated: false,
             photon_max_radius: 0.0,
+            photon: crate::gather::PhotonOptions::default(),
             threads: 1,
             warnings: true,
             report_interval: 0.0,

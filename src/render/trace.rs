@@ -78,6 +78,8 @@ pub struct Tracer {
     source_prims: HashSet<ObjIndex>,
     /// Diagonal of the scene bounds (sensor ray offsets).
     scene_size: f64,
+    /// Photon maps the ambient calculation gathers from (see `ambient.rs`).
+    photon_maps: Option<Arc<crate::gather::PhotonMaps>>,
 }
 
 impl Tracer {
@@ -121,7 +123,19 @@ impl Tracer {
             lamb,
             source_prims,
             scene_size,
+            photon_maps: None,
         }
+    }
+
+    /// Renders with photon maps (RADIANCE's photon mapping mode, see `ambient.rs`).
+    pub fn with_photon_maps(mut self, maps: Arc<crate::gather::PhotonMaps>) -> Tracer {
+        self.photon_maps = Some(maps);
+        self
+    }
+
+    /// The photon maps the tracer gathers from, if any.
+    pub fn photon_maps(&self) -> Option<&Arc<crate::gather::PhotonMaps>> {
+        self.photon_maps.as_ref()
     }
 
     /// The seed of every random stream (default 0).

@@ -63,6 +63,7 @@ pub fn apply(option: &str, args: &mut ArgCursor, params: &mut RenderParams) -> R
             p.threads = n;
         }
         "-t" => p.report_interval = args.value(option)?,
+        o if crate::photon_options::apply(o, args, &mut p.photon)? => {}
         _ => {
             if let Some(v) = bool_option(option, "dv", p.direct.visibility) {
                 p.direct.visibility = v;

@@ -1,9 +1,11 @@
 //! What `rpict` and `rtrace` share before tracing: the one call that turns an octree and
-//! the rendering options into a [`RayTracer`], and the octree's header lines, which both
-//! programs copy into their output headers as RADIANCE does.
+//! the rendering options into a [`RayTracer`] (opening the photon maps the options name),
+//! and the octree's header lines, which both programs copy into their output headers as
+//! RADIANCE does.
 
 use crate::report;
 use anyhow::{bail, Context, Result};
+use radphoton::gather::PhotonMaps;
 use radphoton::render::{RayTracer, RenderParams, Tracer};
 use radphoton::scene::{LoadOptions, Warning};
 use radphoton::world::{World, WorldOptions};
@@ -17,6 +19,31 @@ pub const SOFTWARE: &str = concat!("radphoton ", env!("CARGO_PKG_VERSION"));
 /// Longest octree header read (a guard against a file that is not an octree).
 const MAX_HEADER: u64 = 1 << 20;
 
+/// A ray tracer ready to render, with the photon maps it gathers from (for `-t`).
+pub struct Renderer {
+    pub tracer: Box<dyn RayTracer>,
+    pub photon_maps: Option<Arc<PhotonMaps>>,
+}
+
+impl Renderer {
+    /// The photon statistics lines of `-t` (none without photon maps).
+    pub fn photon_report(&self) -> Vec<String> {
+        self.photon_maps
+            .as_ref()
+            .map(|m| m.report_lines())
+            .unwrap_or_default()
+    }
+
+    /// Fails with the first photon lookup error of the render (a corrupt block found
+    /// while rendering), if there was one.
+    pub fn check_photon_lookups(&self) -> Result<()> {
+        if let Some(e) = self.photon_maps.as_ref().and_then(|m| m.take_failure()) {
+            return Err(e.into());
+        }
+        Ok(())
+    }
+}
+
 /// Loads the scene of `octree` and makes the ray tracer the drivers call. Warnings (from
 /// the scene files and from preparing the world) go to standard error as `program`'s,
 /// unless `-w-` turned them off.
@@ -25,7 +52,39 @@ pub fn load_tracer(
     octree: &Path,
     params: &RenderParams,
 ) -> Result<Box<dyn RayTracer>> {
+    Ok(load_renderer(program, octree, params)?.tracer)
+}
+
+/// As [`load_tracer`], keeping the photon maps at hand. The maps are opened (and checked:
+/// missing, corrupt or wrong-type maps are errors naming the file) before the scene is
+/// loaded. In photon mapping mode, as RADIANCE: `-ab 0` with a global map means one
+/// bounce (the final gather), and a caustic map turns virtual sources off (`-dr 0`), since
+/// its photons already carry that light.
+pub fn load_renderer(
+    program: &'static str,
+    octree: &Path,
+    params: &RenderParams,
+) -> Result<Renderer> {
     let quiet = !params.warnings;
+    let mut params = params.clone();
+    let photon_maps = if params.photon.enabled() {
+        let (maps, warnings) =
+            PhotonMaps::open(&params.photon, params.photon_max_radius, Some(octree))?;
+        if !quiet {
+            for w in &warnings {
+                report::warn(program, w);
+            }
+        }
+        if maps.has_global() && params.ambient.bounces == 0 {
+            params.ambient.bounces = 1;
+        }
+        if maps.has_caustic() {
+            params.direct.relays = 0;
+        }
+        Some(Arc::new(maps))
+    } else {
+        None
+    };
     let mut load = LoadOptions::default();
     if let Some(dir) = std::env::current_exe()
         .ok()
@@ -50,7 +109,14 @@ pub fn load_tracer(
             report::warn(program, w);
         }
     }
-    Ok(Box::new(Tracer::new(Arc::new(world), params.clone())))
+    let mut tracer = Tracer::new(Arc::new(world), params);
+    if let Some(m) = &photon_maps {
+        tracer = tracer.with_photon_maps(m.clone());
+    }
+    Ok(Renderer {
+        tracer: Box::new(tracer),
+        photon_maps,
+    })
 }
 
 /// The information header of an octree file, one entry a line (with its `#?RADIANCE`

@@ -17,7 +17,7 @@ use radphoton::view::{View, ViewType};
 use radphoton_tools::options::ArgCursor;
 use radphoton_tools::render_defaults::{int9, line, render_defaults};
 use radphoton_tools::render_setup::{
-    copied_header_lines, load_tracer, octree_header_lines, SOFTWARE,
+    copied_header_lines, load_renderer, octree_header_lines, SOFTWARE,
 };
 use radphoton_tools::{render_options, report};
 use std::io::{IsTerminal, Write};
@@ -99,7 +99,8 @@ fn body() -> Result<()> {
             );
         }
     }
-    let tracer = load_tracer("rpict", &octree, &o.render)?;
+    let renderer = load_renderer("rpict", &octree, &o.render)?;
+    let tracer = &renderer.tracer;
 
     let mut header = Header::new();
     for l in copied_header_lines(&octree_header_lines(&octree)?) {
@@ -168,6 +169,12 @@ fn body() -> Result<()> {
         )
     })?;
     reporter.finish(stats.rays);
+    renderer.check_photon_lookups()?;
+    if o.render.report_interval > 0.0 {
+        for l in renderer.photon_report() {
+            eprintln!("rpict: {l}");
+        }
+    }
     if let Some(w) = rgbe {
         w.finish()?;
     }

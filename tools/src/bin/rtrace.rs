@@ -13,7 +13,7 @@ use radphoton::render::rtrace::{self, InputFormat, OutputFormat, OutputSpec, Rtr
 use radphoton::render::RenderParams;
 use radphoton_tools::options::{bool_option, ArgCursor};
 use radphoton_tools::render_defaults::{int9, line, render_defaults};
-use radphoton_tools::render_setup::{load_tracer, octree_header_lines, SOFTWARE};
+use radphoton_tools::render_setup::{load_renderer, octree_header_lines, SOFTWARE};
 use radphoton_tools::{render_options, report};
 use std::io::{self, BufReader, Write};
 use std::path::PathBuf;
@@ -62,7 +62,8 @@ fn body() -> Result<()> {
         bail!("-ld+ (distance limited by the direction's length) is not yet supported");
     }
     o.trace.irradiance_at_hit = o.render.irradiance;
-    let tracer = load_tracer("rtrace", &octree, &o.render)?;
+    let renderer = load_renderer("rtrace", &octree, &o.render)?;
+    let tracer = &renderer.tracer;
 
     // Unlocked handles: the loop runs on a worker thread of the pool.
     let mut out = io::BufWriter::with_capacity(1 << 16, io::stdout());
@@ -86,6 +87,13 @@ fn body() -> Result<()> {
         .context("cannot start worker threads")?;
     let input = BufReader::with_capacity(1 << 16, io::stdin());
     pool.install(|| rtrace::run(tracer.as_ref(), &o.trace, input, &mut out))?;
+    out.flush().context("write error")?;
+    renderer.check_photon_lookups()?;
+    if o.render.report_interval > 0.0 {
+        for l in renderer.photon_report() {
+            eprintln!("rtrace: {l}");
+        }
+    }
     Ok(())
 }
 
