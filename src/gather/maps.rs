@@ -6,7 +6,7 @@
 //! as in RADIANCE.
 
 use super::estimate::Gatherer;
-use super::options::{PhotonOptions, DEFAULT_BANDWIDTH};
+use super::options::{MapRole, PhotonOptions, DEFAULT_BANDWIDTH};
 use super::stats::GatherStats;
 use radphoton_storage::{CacheOptions, MapKind, PhotonMap};
 use std::path::{Path, PathBuf};
@@ -84,6 +84,14 @@ impl PhotonMaps {
             budget_bytes: opts.cache.budget_bytes(),
         };
         for spec in &opts.maps {
+            if spec.role == MapRole::Volume {
+                // Before opening: no volume map gathers yet, whatever the file holds.
+                return Err(GatherError::Unsupported {
+                    option: spec.option.clone(),
+                    path: spec.path.clone(),
+                    kind: "volume",
+                });
+            }
             let map = PhotonMap::open(&spec.path, cache).map_err(|source| GatherError::Open {
                 option: spec.option.clone(),
                 source,

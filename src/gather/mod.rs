@@ -27,3 +27,6 @@ pub use estimate::Gatherer;
 pub use maps::{GatherError, PhotonMaps};
 pub use options::{CacheBudget, MapRole, MapSpec, PhotonOptions};
 pub use stats::GatherStats;
+
+#[cfg(test)]
+mod tests;
