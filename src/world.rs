@@ -3,14 +3,17 @@
 //! rendering thread.
 //!
 //! Materials: every modifier used by a surface (or named as an alternate) resolves to one
-//! compiled [`Material`]. Patterns, textures and mixtures in a modifier chain are not yet
-//! applied: the chain is followed past them to the material, with one warning per
-//! primitive, so the scene renders with the plain material.
+//! compiled [`Material`] (past patterns and textures; a mixture stands for its first
+//! material there). Patterns, textures and mixtures themselves are compiled once into the
+//! world's [`ModifierTable`]; at a hit, [`World::is_plain`] says whether there is anything
+//! to evaluate, and [`World::resolve_hit`] / [`World::resolve_hit_one`] give the materials
+//! to shade with their pattern colour and normal perturbation applied to the frame.
 
 use crate::accel::{GeomError, LoadError, MemoryLoader, ResourceLoader, SceneGeometry};
 use crate::geom::{Hit, MaterialRef, MeshId, SceneId};
-use crate::material::{Alternate, ClipSet, Material, MaterialError, ShadingFrame};
+use crate::material::{Alternate, ClipSet, Material, MaterialError, Rgb, ShadingFrame};
 use crate::mesh::Mesh;
+use crate::modifier::{Branch, CompileOptions, ModifierError, ModifierEval, ModifierTable, TableRef};
 use crate::scene::PrimType;
 use crate::scene::{LoadOptions, Modifier, ObjIndex, Scene, TypeClass};
 use crate::source::{self, LightSource};
@@ -39,6 +42,10 @@ pub enum WorldError {
     Material(#[from] MaterialError),
     #[error("{0}")]
     Source(String),
+    /// A pattern, texture or mixture a surface uses cannot be compiled (RADIANCE stops on
+    /// these too: a missing function file, bad arguments, an undefined name).
+    #[error("{0}")]
+    Modifier(#[from] ModifierError),
 }
 
 /// Which table a material index refers to: a loaded scene or a mesh file's own modifiers.
@@ -87,30 +94,17 @@ impl MaterialTable {
             .filter(|&i| scene.get(i).kind.is_modifier() && used.binary_search(&i).is_err())
             .collect();
         all.extend(used.iter().copied());
-        let mut warned: std::collections::HashSet<ObjIndex> = Default::default();
         let mut pending = all;
         while let Some(m) = pending.pop() {
             if t.resolved.contains_key(&m) {
                 continue;
             }
             let quiet = used.binary_search(&m).is_err();
-            let mut sink = Vec::new();
-            let target = resolve_chain(&scene, m, &mut warned, &mut sink);
-            if !quiet {
-                warnings.extend(sink);
-            }
+            let target = resolve_chain(&scene, m);
             t.resolved.insert(m, target);
             let Some(target) = target else { continue };
             if t.compiled.contains_key(&target) {
                 continue;
-            }
-            if !quiet {
-                // The material's own modifiers (RADIANCE's `raytexture`) are not applied yet.
-                if let Modifier::Index(pattern) = scene.get(target).modifier {
-                    let mut sink = Vec::new();
-                    resolve_chain(&scene, pattern, &mut warned, &mut sink);
-                    warnings.extend(sink);
-                }
             }
             match Material::from_index(&scene, target) {
                 Ok(mat) => {
@@ -166,13 +160,9 @@ fn alternates(m: &Material) -> Vec<ObjIndex> {
     out
 }
 
-/// Follows a modifier chain past patterns, textures and mixtures to its material.
-fn resolve_chain(
-    scene: &Scene,
-    start: ObjIndex,
-    warned: &mut std::collections::HashSet<ObjIndex>,
-    warnings: &mut Vec<String>,
-) -> Option<ObjIndex> {
+/// Follows a modifier chain past patterns, textures and mixtures to its material (the
+/// world's [`ModifierTable`] evaluates them; this is the material they lead to).
+fn resolve_chain(scene: &Scene, start: ObjIndex) -> Option<ObjIndex> {
     let mut index = start;
     for _ in 0..scene.len() + 1 {
         let prim = scene.get(index);
@@ -180,18 +170,6 @@ fn resolve_chain(
             TypeClass::Material => return Some(index),
             TypeClass::Surface => return None,
             class => {
-                if warned.insert(index) {
-                    let at = prim
-                        .pos
-                        .as_ref()
-                        .map_or_else(|| "frozen octree".to_string(), |p| p.to_string());
-                    let what = match class {
-                        TypeClass::Pattern => "patterns are not yet supported, ignored",
-                        TypeClass::Texture => "textures are not yet supported, ignored",
-                        _ => "mixtures are not yet supported, its first material is used",
-                    };
-                    warnings.push(format!("{at}: {} \"{}\": {what}", prim.kind, prim.name));
-                }
                 // A mixture stands in for its first material (RADIANCE picks one per hit
                 // by its function); patterns and textures for the modifier they modify.
                 let next = if class == TypeClass::Mixture {
@@ -284,6 +262,11 @@ pub struct World {
     mesh_tables: Vec<MaterialTable>,
     /// The light sources of the direct calculation (top-scene surfaces and `source`s).
     pub sources: Vec<LightSource>,
+    /// The compiled patterns, textures and mixtures of every table.
+    pub modifiers: ModifierTable,
+    /// Per source: its modifier chain has patterns to evaluate (a sky's `skyfunc`, a
+    /// luminaire's distribution).
+    source_patterned: Vec<bool>,
     /// Warnings from building (geometry, unsupported modifiers, sources).
     pub warnings: Vec<String>,
 }
@@ -298,7 +281,10 @@ impl World {
         };
         let oct = crate::octree::read_with(octree_path, &opts)?;
         let loader = FileLoader::new(options.load.clone());
-        World::from_scene_with(oct.scene, &loader)
+        let compile = CompileOptions {
+            search_path: options.load.search_path.clone(),
+        };
+        World::from_scene_with_options(oct.scene, &loader, &compile)
     }
 
     /// Prepares an in-memory scene that instances nothing from disk (tests).
@@ -308,6 +294,16 @@ impl World {
 
     /// Prepares an in-memory scene, loading what it instances through `loader`.
     pub fn from_scene_with(scene: Scene, loader: &dyn ResourceLoader) -> Result<World, WorldError> {
+        World::from_scene_with_options(scene, loader, &CompileOptions::default())
+    }
+
+    /// As [`World::from_scene_with`], function files, data files and pictures of patterns
+    /// searched for as `compile` says.
+    pub fn from_scene_with_options(
+        scene: Scene,
+        loader: &dyn ResourceLoader,
+        compile: &CompileOptions,
+    ) -> Result<World, WorldError> {
         let scene = Arc::new(scene);
         let geometry = SceneGeometry::build(&scene, loader)?;
         let mut warnings: Vec<String> = geometry.warnings().to_vec();
@@ -327,15 +323,26 @@ impl World {
             mesh_tables.push(MaterialTable::build(Arc::new(pseudo), &mut warnings)?);
             mid += 1;
         }
+        let modifiers = ModifierTable::compile_geometry(&scene, &geometry, compile)?;
+        warnings.extend(modifiers.warnings().iter().cloned());
         let mut world = World {
             scene,
             geometry,
             scene_tables,
             mesh_tables,
             sources: Vec::new(),
+            modifiers,
+            source_patterned: Vec::new(),
             warnings,
         };
         let (sources, source_warnings) = source::collect(&world);
+        world.source_patterned = sources
+            .iter()
+            .map(|s| match world.scene.get(s.prim).modifier {
+                Modifier::Index(index) => !world.is_plain(MaterialRef::Scene { scene: 0, index }),
+                Modifier::Void => false,
+            })
+            .collect();
         world.sources = sources;
         world.warnings.extend(source_warnings);
         // Frozen octrees repeat names (one `Phong` texture per object, say): say it once.
@@ -391,6 +398,184 @@ impl World {
     pub fn scene_of(&self, id: SceneId) -> Option<&Scene> {
         self.scene_tables.get(id as usize).map(|t| t.scene.as_ref())
     }
+
+    /// Nothing to evaluate at a hit with this modifier (no pattern, texture or mixture on
+    /// its chain): [`World::material`] and the hit's own frame are all there is.
+    pub fn is_plain(&self, m: MaterialRef) -> bool {
+        self.modifiers.is_empty() || self.modifiers.plain_material(m).is_some()
+    }
+
+    /// Evaluation state for [`World::resolve_hit`] and [`World::source_pattern`]: one per
+    /// thread or per traced path (cheap: two arrays the size of the function program).
+    pub fn evaluator(&self) -> ModifierEval<'_> {
+        self.modifiers.evaluator()
+    }
+
+    /// The ways to shade `hit` (seen along `frame.dir`, `dist_from_eye` from the eye, RADIANCE's
+    /// `T`) after the patterns, textures and mixtures of its modifier chain: usually one,
+    /// two or more where a mixture splits; their weights sum to 1.
+    pub fn resolve_hit<'w>(
+        &'w self,
+        hit: &Hit,
+        frame: &ShadingFrame,
+        dist_from_eye: f64,
+        ev: &mut ModifierEval<'_>,
+    ) -> Vec<ShadingBranch<'w>> {
+        let rv = crate::modifier::ray_vars(hit, frame.dir, dist_from_eye);
+        self.modifiers
+            .resolve(hit.material, &rv, hit.object_to_world.as_ref(), ev)
+            .iter()
+            .map(|b| self.shading_branch(b, frame))
+            .collect()
+    }
+
+    /// One branch of [`World::resolve_hit`], chosen with probability equal to its weight by
+    /// `xi` in [0, 1) (the photon tracer's choice at a mixture), with weight 1.
+    pub fn resolve_hit_one(
+        &self,
+        hit: &Hit,
+        frame: &ShadingFrame,
+        dist: f64,
+        xi: f64,
+        ev: &mut ModifierEval<'_>,
+    ) -> ShadingBranch<'_> {
+        let rv = crate::modifier::ray_vars(hit, frame.dir, dist);
+        let b = self
+            .modifiers
+            .resolve_one(hit.material, &rv, hit.object_to_world.as_ref(), xi, ev);
+        self.shading_branch(&b, frame)
+    }
+
+    fn shading_branch(&self, b: &Branch, frame: &ShadingFrame) -> ShadingBranch<'_> {
+        let entry = b.material.and_then(|m| {
+            let table = match m.table {
+                TableRef::Scene(s) => TableId::Scene(s),
+                TableRef::Mesh(k) => TableId::Mesh(k),
+            };
+            self.material_in(table, m.index)
+        });
+        ShadingBranch {
+            weight: b.weight,
+            entry,
+            frame: frame
+                .with_pattern(frame.pattern * b.pattern)
+                .with_pert(frame.pert + b.pert),
+        }
+    }
+
+    /// Whether light source `k`'s modifier chain has patterns (its emission then depends on
+    /// where and from which direction it is seen: [`World::source_pattern`]).
+    pub fn source_is_patterned(&self, k: usize) -> bool {
+        self.source_patterned.get(k).copied().unwrap_or(false)
+    }
+
+    /// The pattern multiplying light source `k`'s radiance toward `from` for a direct
+    /// sample (RADIANCE shades the shadow ray that reaches the source: the pattern sees the
+    /// ray direction `D` toward the source and the point and normal on it). White for
+    /// sources without patterns.
+    pub fn source_pattern(
+        &self,
+        k: usize,
+        from: DVec3,
+        sample: &crate::source::SourceSample,
+        ev: &mut ModifierEval<'_>,
+    ) -> Rgb {
+        let Some(src) = self.sources.get(k).filter(|_| self.source_is_patterned(k)) else {
+            return Rgb::WHITE;
+        };
+        let dist = if sample.dist.is_finite() {
+            sample.dist
+        } else {
+            FHUGE
+        };
+        let point = from + sample.dir * dist;
+        let normal = source_normal(&src.shape, point, sample.dir);
+        self.prim_pattern(src.prim, point, normal, sample.dir, dist, ev)
+    }
+
+    /// Whether top-scene primitive `prim`'s modifier chain has patterns to evaluate.
+    pub fn prim_is_patterned(&self, prim: ObjIndex) -> bool {
+        match self.scene.prims.get(prim as usize).map(|p| p.modifier) {
+            Some(Modifier::Index(index)) => !self.is_plain(MaterialRef::Scene { scene: 0, index }),
+            _ => false,
+        }
+    }
+
+    /// The pattern of top-scene primitive `prim`'s modifier chain for a ray along `dir`
+    /// hitting it at `point` (normal `normal`) after `dist`: the weighted pattern colour of
+    /// the branches that reach a material (an emitter's distribution, a sky's `skyfunc`).
+    pub fn prim_pattern(
+        &self,
+        prim: ObjIndex,
+        point: DVec3,
+        normal: DVec3,
+        dir: DVec3,
+        dist: f64,
+        ev: &mut ModifierEval<'_>,
+    ) -> Rgb {
+        let Some(Modifier::Index(index)) = self.scene.prims.get(prim as usize).map(|p| p.modifier)
+        else {
+            return Rgb::WHITE;
+        };
+        let start = MaterialRef::Scene { scene: 0, index };
+        if self.is_plain(start) {
+            return Rgb::WHITE;
+        }
+        let rv = crate::func::ray::RayVars {
+            dir,
+            normal,
+            point,
+            dist,
+            shadow_dist: dist,
+            rdot: -dir.dot(normal),
+            uv: [0.0; 2],
+        };
+        let mut out = Rgb::BLACK;
+        for b in self.modifiers.resolve(start, &rv, None, ev) {
+            if b.material.is_some() {
+                out += b.pattern * b.weight;
+            }
+        }
+        out
+    }
+}
+
+/// RADIANCE's FHUGE: where a ray toward a distant source "hits" it.
+const FHUGE: f64 = 1e10;
+
+/// The outward normal of a light source's surface at `point` (a distant source faces the
+/// ray).
+fn source_normal(shape: &crate::source::SourceShape, point: DVec3, dir: DVec3) -> DVec3 {
+    use crate::source::SourceShape as S;
+    let n = match shape {
+        S::Polygon { polygon, .. } => polygon.normal,
+        S::Sphere { centre, .. } => point - *centre,
+        S::Ring { normal, .. } => *normal,
+        S::Cylinder {
+            base, axis, inward, ..
+        } => {
+            let d = point - *base;
+            let radial = d - *axis * d.dot(*axis);
+            if *inward {
+                -radial
+            } else {
+                radial
+            }
+        }
+        S::Distant { .. } => -dir,
+    };
+    n.try_normalize().unwrap_or(-dir)
+}
+
+/// One way to shade a hit: its share, material and frame (see [`World::resolve_hit`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ShadingBranch<'w> {
+    /// Share of the hit's value (a hit's branches sum to 1).
+    pub weight: f64,
+    /// The material; `None` lets the ray pass on unchanged (a `void` side of a mixture).
+    pub entry: Option<MaterialEntry<'w>>,
+    /// The hit's frame with the pattern colour multiplied in and the texture added.
+    pub frame: ShadingFrame,
 }
 
 /// The shading frame of a hit seen along `dir`, as the renderer and the photon tracer both

@@ -189,6 +189,8 @@ impl<'w> PathTracer<'w> {
         let mut travelled = 0.0;
         let mut medium: Option<Rgb> = None;
         let mut clip = ClipSet::default();
+        // Made at the path's first patterned hit.
+        let mut modifiers = None;
         let geometry = &self.world.geometry;
         'bounce: loop {
             for _ in 0..MAX_PASSES {
@@ -208,8 +210,18 @@ impl<'w> PathTracer<'w> {
                 if let Some(ext) = medium {
                     *flux *= ext.map(|k| (-k * hit.t).exp());
                 }
-                let frame = shading_frame(&hit, ray.dir);
+                let mut frame = shading_frame(&hit, ray.dir);
                 let mut entry = self.world.material(hit.material);
+                if !self.world.is_plain(hit.material) {
+                    // Patterns and textures change the frame; a mixture's value is the
+                    // probability of its foreground (RADIANCE's photon map chooses so too).
+                    let ev = modifiers.get_or_insert_with(|| self.world.evaluator());
+                    let b = self
+                        .world
+                        .resolve_hit_one(&hit, &frame, travelled, rng.gen(), ev);
+                    frame = b.frame;
+                    entry = b.entry;
+                }
                 let mut outcome = PhotonOutcome::Transfer;
                 let mut store = false;
                 for _ in 0..MAX_ALTERNATES {

@@ -45,11 +45,17 @@ impl Tracer {
         let d = &self.params().direct;
         let mut samples = Vec::new();
         let mut cands = Vec::new();
+        // Made when a source has patterns (a luminaire's distribution, a sky's skyfunc).
+        let mut ev = None;
         for (k, src) in world.sources.iter().enumerate() {
             samples.clear();
             src.samples(hit.point, d.sampling, d.jitter, rng, &mut samples);
             for s in &samples {
-                let value = shade.eval(s.dir, s.omega) * src.radiance();
+                let mut value = shade.eval(s.dir, s.omega) * src.radiance();
+                if world.source_is_patterned(k) && value.bright() > 0.0 {
+                    let ev = ev.get_or_insert_with(|| world.evaluator());
+                    value *= world.source_pattern(k, hit.point, s, ev);
+                }
                 let brightness = value.bright();
                 if brightness > 0.0 {
                     cands.push(Candidate {

@@ -11,13 +11,14 @@
 //!
 //! Not yet supported by [`Tracer`]: virtual sources through mirrors and prisms (`-dr`,
 //! `-dp` are accepted and have no effect), the global participating medium (`-me -ma -mg
-//! -ms`), patterns and textures (see [`crate::world`]), the irradiance cache (`-aa -ar`),
+//! -ms`), the irradiance cache (`-aa -ar`),
 //! ambient super-sampling (`-as`) and the `-aw` average.
 
 mod ambient;
 pub mod analytic;
 mod direct;
 pub mod params;
+mod patterned;
 pub mod rpict;
 pub mod rtrace;
 pub mod trace;

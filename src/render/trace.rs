@@ -35,7 +35,7 @@ const MAX_PASSES: usize = 256;
 /// recurse until the stack overflows, which RADIANCE's manual warns of).
 const MAX_LEVEL: i32 = 100;
 /// Most alternate-material redirections at one hit (illum/mirror alternates).
-const MAX_ALTERNATES: usize = 8;
+pub(super) const MAX_ALTERNATES: usize = 8;
 
 /// The state a ray carries down the ray tree.
 #[derive(Clone, Debug)]
@@ -184,7 +184,14 @@ impl Tracer {
                 continue;
             }
             let frame = shading_frame(&hit, ray.dir);
-            let mut entry = self.world.material(hit.material);
+            // Patterns, textures and mixtures (patterned.rs); plain hits go on below.
+            let modified = (!self.world.is_plain(hit.material)).then(|| {
+                self.shade_modified(&hit, &frame, travelled + hit.t, st, rng, &mut clip)
+            });
+            let mut entry = match modified {
+                Some(_) => None,
+                None => self.world.material(hit.material),
+            };
             let mut outcome = Outcome::Pass;
             for _ in 0..MAX_ALTERNATES {
                 let Some(e) = entry else {
@@ -208,6 +215,7 @@ impl Tracer {
                     }
                 }
             }
+            let outcome = modified.unwrap_or(outcome);
             match outcome {
                 Outcome::Value(v, extra) => return (v, travelled + hit.t + extra),
                 Outcome::Pass | Outcome::Alternate(_) => {
@@ -224,6 +232,7 @@ impl Tracer {
     /// is a direct source, else the last such glow).
     fn escape(&self, dir: DVec3, st: &RayState) -> Rgb {
         let mut found: Option<&crate::material::Emitter> = None;
+        let mut found_prim = None;
         for s in self.world.geometry.sources() {
             if !s.contains_direction(dir) {
                 continue;
@@ -239,6 +248,7 @@ impl Tracer {
                 continue;
             };
             found = Some(e);
+            found_prim = Some(s.prim);
             if self.source_prims.contains(&s.prim) {
                 break;
             }
@@ -246,9 +256,15 @@ impl Tracer {
         let Some(e) = found else {
             return Rgb::BLACK;
         };
-        let frame = ShadingFrame::new(dir, -dir);
+        let mut frame = ShadingFrame::new(dir, -dir);
         if !self.emitter_visible(e, &frame, f64::INFINITY, st) {
             return Rgb::BLACK;
+        }
+        if let Some(prim) = found_prim.filter(|&p| self.world.prim_is_patterned(p)) {
+            // A sky's skyfunc on its glow: evaluated for the escaping direction.
+            let mut ev = self.world.evaluator();
+            let far = dir * 1e10;
+            frame.pattern = self.world.prim_pattern(prim, far, -dir, dir, 1e10, &mut ev);
         }
         e.emission(&frame)
     }
@@ -276,7 +292,7 @@ impl Tracer {
     }
 
     /// Shades one hit with one material.
-    fn shade_entry(
+    pub(super) fn shade_entry(
         &self,
         entry: MaterialEntry<'_>,
         hit: &Hit,
@@ -419,7 +435,7 @@ impl Tracer {
         Some(HitSummary {
             distance: hit.t,
             point: hit.point,
-            normal: flip(hit.shading_normal),
+            normal: flip(self.perturbed_normal(&hit, ray.dir)),
             geometric_normal: flip(hit.normal),
             uv: hit.uv,
             surface,
@@ -430,14 +446,14 @@ impl Tracer {
 }
 
 /// A ray's antimatter state along its path.
-struct Clipping {
-    set: ClipSet,
+pub(super) struct Clipping {
+    pub(super) set: ClipSet,
     /// Crossings of clipped surfaces since the ray entered antimatter: front +1, back -1.
-    inside: i32,
+    pub(super) inside: i32,
 }
 
 /// What shading one material at a hit gives.
-enum Outcome {
+pub(super) enum Outcome {
     Value(Rgb, f64),
     /// Continue the ray past the surface.
     Pass,
