@@ -6,6 +6,7 @@ mod gather;
 mod gendaylit;
 mod mesh_tools;
 mod mkpmap;
+mod modifiers;
 mod oconv;
 mod picture_tools;
 mod rcalc;
