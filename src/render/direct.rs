@@ -61,6 +61,25 @@ impl Tracer {
                 }
             }
         }
+        // Virtual sources (-dr) follow the real ones, numbered after them.
+        let real = world.sources.len();
+        for k in 0..self.relays().images.len() {
+            samples.clear();
+            self.relay_samples(k, hit.point, rng, &mut samples);
+            let v = &self.relays().images[k];
+            for s in &samples {
+                let value = shade.eval(s.dir, s.omega) * v.radiance() * v.coefficient;
+                let brightness = value.bright();
+                if brightness > 0.0 {
+                    cands.push(Candidate {
+                        value,
+                        brightness,
+                        source: real + k,
+                        sample: *s,
+                    });
+                }
+            }
+        }
         if cands.is_empty() {
             return Rgb::BLACK;
         }
@@ -84,7 +103,10 @@ impl Tracer {
                 break;
             }
             let c = &cands[next];
-            let t = self.shadow(hit, &c.sample, &world.sources[c.source]);
+            let t = match world.sources.get(c.source) {
+                Some(src) => self.shadow(hit, &c.sample, src),
+                None => self.relay_shadow(hit, &c.sample, c.source - real),
+            };
             if t.bright() > 1e-6 {
                 let v = c.value * t;
                 out += v;
@@ -162,7 +184,7 @@ impl Tracer {
 
     /// What a shadow ray does at one surface: `None` blocks, else its colour and onward
     /// direction.
-    fn shadow_at(
+    pub(crate) fn shadow_at(
         &self,
         entry: Option<MaterialEntry<'_>>,
         frame: &crate::material::ShadingFrame,

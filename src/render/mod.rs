@@ -9,8 +9,9 @@
 //! * [`rpict`]: the `rpict` loop (a view's pixels with adaptive sampling, rows top down).
 //! * [`analytic`]: a closed-form tracer for testing and benchmarking the drivers.
 //!
-//! Not yet supported by [`Tracer`]: virtual sources through mirrors and prisms (`-dr`,
-//! `-dp` are accepted and have no effect), the global participating medium (`-me -ma -mg
+//! * `relay`: virtual sources through planar mirrors (`-dr`, `-dp`).
+//!
+//! Not yet supported by [`Tracer`]: virtual sources through prisms, the global participating medium (`-me -ma -mg
 //! -ms`), patterns and textures (see [`crate::world`]), the irradiance cache (`-aa -ar`),
 //! ambient super-sampling (`-as`) and the `-aw` average.
 
@@ -18,6 +19,7 @@ mod ambient;
 pub mod analytic;
 mod direct;
 pub mod params;
+mod relay;
 pub mod rpict;
 pub mod rtrace;
 pub mod trace;

@@ -78,6 +78,8 @@ pub struct Tracer {
     source_prims: HashSet<ObjIndex>,
     /// Diagonal of the scene bounds (sensor ray offsets).
     scene_size: f64,
+    /// Virtual sources through mirrors (`-dr`), built with the tracer.
+    relays: super::relay::Relays,
 }
 
 impl Tracer {
@@ -113,7 +115,7 @@ impl Tracer {
         let b = world.geometry.bounds();
         let diagonal = (b.max - b.min).length();
         let scene_size = if diagonal.is_finite() { diagonal } else { 0.0 };
-        Tracer {
+        let mut tracer = Tracer {
             world,
             params,
             seed: 0,
@@ -121,7 +123,29 @@ impl Tracer {
             lamb,
             source_prims,
             scene_size,
-        }
+            relays: Default::default(),
+        };
+        tracer.relays = tracer.build_relays();
+        tracer
+    }
+
+    /// The virtual sources (`-dr`) and the relay mirrors that make them.
+    pub(crate) fn relays(&self) -> &super::relay::Relays {
+        &self.relays
+    }
+
+    /// Warnings from building the virtual sources (surfaces that cannot relay).
+    pub fn relay_warnings(&self) -> &[String] {
+        &self.relays.warnings
+    }
+
+    /// Number of virtual sources (`-dr` images) kept after the `-dp` pretest.
+    pub fn virtual_source_count(&self) -> usize {
+        self.relays.images.len()
+    }
+
+    pub(crate) fn seed(&self) -> u64 {
+        self.seed
     }
 
     /// The seed of every random stream (default 0).

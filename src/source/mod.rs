@@ -13,6 +13,7 @@
 
 pub mod emit;
 pub mod shape;
+pub mod r#virtual;
 
 pub use emit::{emission_shares, Emission};
 pub use shape::{SourceSample, SourceShape};
