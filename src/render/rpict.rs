@@ -205,15 +205,11 @@ impl Sampler<'_> {
             irradiance_at_hit: o.irradiance,
             sample_index: index,
         };
-        let result = self
-            .tracer
-            .trace(&Ray::new(view_ray.origin, view_ray.direction), &request);
-        // The aft clipping plane: what lies beyond it is not seen. (The tracer interface
-        // has no maximum distance yet, so surfaces behind the plane give black rather
-        // than what lies behind them.)
-        match (view_ray.max_distance, &result.hit) {
-            (Some(limit), Some(hit)) if hit.distance > limit => Rgb::BLACK,
-            _ => result.value,
+        let ray = Ray::new(view_ray.origin, view_ray.direction);
+        // The aft clipping plane: nothing beyond it is seen (black where nothing is nearer).
+        match view_ray.max_distance {
+            Some(aft) => self.tracer.trace_within(&ray, &request, aft).value,
+            None => self.tracer.trace(&ray, &request).value,
         }
     }
 

@@ -191,6 +191,19 @@ impl Tracer {
 
     /// Radiance along `ray` and its effective length.
     pub(crate) fn radiance(&self, ray: Ray, st: &RayState, rng: &mut SampleRng) -> (Rgb, f64) {
+        self.radiance_within(ray, st, rng, f64::INFINITY)
+    }
+
+    /// [`Tracer::radiance`] seeing nothing beyond `aft` along the ray and the surfaces it
+    /// passes straight through (the view's aft clipping plane, RADIANCE's `rmax`): black
+    /// when nothing is hit before it.
+    pub(crate) fn radiance_within(
+        &self,
+        ray: Ray,
+        st: &RayState,
+        rng: &mut SampleRng,
+        aft: f64,
+    ) -> (Rgb, f64) {
         let mut ray = ray;
         let mut travelled = 0.0;
         let mut clip = Clipping {
@@ -198,7 +211,10 @@ impl Tracer {
             inside: 0,
         };
         for _ in 0..MAX_PASSES {
-            let Some(hit) = self.world.geometry.intersect(&ray, f64::INFINITY) else {
+            let Some(hit) = self.world.geometry.intersect(&ray, aft - travelled) else {
+                if aft.is_finite() {
+                    return (Rgb::BLACK, f64::INFINITY);
+                }
                 return (self.escape(ray.dir, st), f64::INFINITY);
             };
             if is_clipped(&hit, &clip.set) {
@@ -477,6 +493,17 @@ impl RayTracer for Tracer {
         RayResult {
             value,
             hit: self.summary(ray),
+            effective_length,
+        }
+    }
+
+    fn trace_within(&self, ray: &Ray, request: &TraceRequest, aft: f64) -> RayResult {
+        let mut rng = crate::sampling::stream(self.seed, RENDER_DOMAIN, request.sample_index);
+        let st = RayState::primary(request.irradiance_at_hit || self.params.irradiance);
+        let (value, effective_length) = self.radiance_within(*ray, &st, &mut rng, aft);
+        RayResult {
+            value,
+            hit: self.summary(ray).filter(|h| h.distance < aft),
             effective_length,
         }
     }

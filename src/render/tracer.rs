@@ -55,6 +55,21 @@ pub trait RayTracer: Sync {
     /// Traces one primary ray.
     fn trace(&self, ray: &Ray, request: &TraceRequest) -> RayResult;
 
+    /// Traces a primary ray that sees nothing beyond distance `aft` (a view's aft clipping
+    /// plane: RADIANCE gives black where nothing is hit before it). Tracers that cannot
+    /// limit the distance blacken results whose first hit lies beyond.
+    fn trace_within(&self, ray: &Ray, request: &TraceRequest, aft: f64) -> RayResult {
+        let result = self.trace(ray, request);
+        match &result.hit {
+            Some(h) if h.distance < aft => result,
+            _ => RayResult {
+                value: Rgb::BLACK,
+                hit: None,
+                effective_length: f64::INFINITY,
+            },
+        }
+    }
+
     /// Irradiance arriving at `point` from the hemisphere around unit `normal`, as `rtrace
     /// -I` computes it for sensor points (no surface needed at the point).
     fn irradiance(&self, point: DVec3, normal: DVec3, request: &TraceRequest) -> Rgb;

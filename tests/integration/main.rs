@@ -9,6 +9,7 @@ mod oconv;
 mod picture_tools;
 mod rcalc;
 mod render_core;
+mod renderer_features;
 mod rpict;
 mod rtrace;
 mod scene_errors;
