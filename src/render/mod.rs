@@ -9,9 +9,11 @@
 //! * [`rpict`]: the `rpict` loop (a view's pixels with adaptive sampling, rows top down).
 //! * [`analytic`]: a closed-form tracer for testing and benchmarking the drivers.
 //!
-//! Not yet supported by [`Tracer`]: virtual sources through mirrors and prisms (`-dr`,
-//! `-dp` are accepted and have no effect), the global participating medium (`-me -ma -mg
-//! -ms`), the irradiance cache (`-aa -ar`),
+//! * `relay`: virtual sources through planar mirrors (`-dr`, `-dp`).
+//! * `patterned`: patterns, textures and mixtures applied at hits.
+//!
+//! Not yet supported by [`Tracer`]: virtual sources through prisms, the irradiance cache
+//! (`-aa -ar`),
 //! ambient super-sampling (`-as`) and the `-aw` average.
 
 mod ambient;
@@ -19,6 +21,7 @@ pub mod analytic;
 mod direct;
 pub mod params;
 mod patterned;
+mod relay;
 pub mod rpict;
 pub mod rtrace;
 pub mod trace;

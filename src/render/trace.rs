@@ -80,6 +80,8 @@ pub struct Tracer {
     scene_size: f64,
     /// Photon maps the ambient calculation gathers from (see `ambient.rs`).
     photon_maps: Option<Arc<crate::gather::PhotonMaps>>,
+    /// Virtual sources through mirrors (`-dr`), built with the tracer.
+    relays: super::relay::Relays,
 }
 
 impl Tracer {
@@ -115,7 +117,7 @@ impl Tracer {
         let b = world.geometry.bounds();
         let diagonal = (b.max - b.min).length();
         let scene_size = if diagonal.is_finite() { diagonal } else { 0.0 };
-        Tracer {
+        let mut tracer = Tracer {
             world,
             params,
             seed: 0,
@@ -124,7 +126,29 @@ impl Tracer {
             source_prims,
             scene_size,
             photon_maps: None,
-        }
+            relays: Default::default(),
+        };
+        tracer.relays = tracer.build_relays();
+        tracer
+    }
+
+    /// The virtual sources (`-dr`) and the relay mirrors that make them.
+    pub(crate) fn relays(&self) -> &super::relay::Relays {
+        &self.relays
+    }
+
+    /// Warnings from building the virtual sources (surfaces that cannot relay).
+    pub fn relay_warnings(&self) -> &[String] {
+        &self.relays.warnings
+    }
+
+    /// Number of virtual sources (`-dr` images) kept after the `-dp` pretest.
+    pub fn virtual_source_count(&self) -> usize {
+        self.relays.images.len()
+    }
+
+    pub(crate) fn seed(&self) -> u64 {
+        self.seed
     }
 
     /// Renders with photon maps (RADIANCE's photon mapping mode, see `ambient.rs`).
@@ -181,6 +205,19 @@ impl Tracer {
 
     /// Radiance along `ray` and its effective length.
     pub(crate) fn radiance(&self, ray: Ray, st: &RayState, rng: &mut SampleRng) -> (Rgb, f64) {
+        self.radiance_within(ray, st, rng, f64::INFINITY)
+    }
+
+    /// [`Tracer::radiance`] seeing nothing beyond `aft` along the ray and the surfaces it
+    /// passes straight through (the view's aft clipping plane, RADIANCE's `rmax`): black
+    /// when nothing is hit before it.
+    pub(crate) fn radiance_within(
+        &self,
+        ray: Ray,
+        st: &RayState,
+        rng: &mut SampleRng,
+        aft: f64,
+    ) -> (Rgb, f64) {
         let mut ray = ray;
         let mut travelled = 0.0;
         let mut clip = Clipping {
@@ -188,7 +225,10 @@ impl Tracer {
             inside: 0,
         };
         for _ in 0..MAX_PASSES {
-            let Some(hit) = self.world.geometry.intersect(&ray, f64::INFINITY) else {
+            let Some(hit) = self.world.geometry.intersect(&ray, aft - travelled) else {
+                if aft.is_finite() {
+                    return (Rgb::BLACK, f64::INFINITY);
+                }
                 return (self.escape(ray.dir, st), f64::INFINITY);
             };
             if is_clipped(&hit, &clip.set) {
@@ -483,6 +523,17 @@ impl RayTracer for Tracer {
         RayResult {
             value,
             hit: self.summary(ray),
+            effective_length,
+        }
+    }
+
+    fn trace_within(&self, ray: &Ray, request: &TraceRequest, aft: f64) -> RayResult {
+        let mut rng = crate::sampling::stream(self.seed, RENDER_DOMAIN, request.sample_index);
+        let st = RayState::primary(request.irradiance_at_hit || self.params.irradiance);
+        let (value, effective_length) = self.radiance_within(*ray, &st, &mut rng, aft);
+        RayResult {
+            value,
+            hit: self.summary(ray).filter(|h| h.distance < aft),
             effective_length,
         }
     }
