@@ -56,6 +56,7 @@ mod frame;
 mod glass;
 mod light;
 mod mirror;
+mod mist;
 mod normal;
 mod scatter;
 mod ward;
@@ -72,6 +73,7 @@ pub use frame::{cosine_direction, tangent_basis, Oriented, ShadingFrame, FTINY};
 pub use glass::{transmissivity_from_transmittance, Glass, GlassShade, GLASS_INDEX};
 pub use light::{Emitter, EmitterKind, Spot};
 pub use mirror::Mirror;
+pub use mist::{Mist, MAX_SCATTER_SOURCES};
 pub use normal::{fresnel_estimate, Normal, NormalKind, NormalShade};
 pub use scatter::{
     lobe_samples, roulette, AmbientLobe, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
@@ -105,6 +107,8 @@ pub enum Material {
     /// light, illum, glow, spotlight.
     Emitter(Emitter),
     Antimatter(Antimatter),
+    /// A participating-medium boundary: invisible, the renderer changes the ray's medium.
+    Mist(Mist),
 }
 
 /// A hit prepared for the renderer, or what to do instead of shading.
@@ -176,6 +180,7 @@ impl Material {
                 Material::Emitter(Emitter::parse(prim, scene)?)
             }
             T::Antimatter => Material::Antimatter(Antimatter::parse(prim, scene)?),
+            T::Mist => Material::Mist(Mist::parse(prim)?),
             kind => {
                 return Err(MaterialError::NotYetSupported {
                     prim: PrimLabel::of(prim),
@@ -219,6 +224,7 @@ impl Material {
                 _ => Shade::Emit(e.emission(frame)),
             },
             Material::Antimatter(_) => Shade::Antimatter,
+            Material::Mist(_) => Shade::PassThrough,
         }
     }
 
@@ -247,6 +253,7 @@ impl Material {
             Material::Glass(m) => ShadowHit::Through(m.shade(frame).transmitted),
             Material::Emitter(_) => ShadowHit::Emitter,
             Material::Antimatter(_) => ShadowHit::Antimatter,
+            Material::Mist(_) => ShadowHit::PassThrough,
         }
     }
 
@@ -274,7 +281,7 @@ impl Material {
                 _ => PhotonScatter::absorbed(),
             },
             // The tracer updates the clip set with `Antimatter::hit`.
-            Material::Antimatter(_) => PhotonScatter {
+            Material::Antimatter(_) | Material::Mist(_) => PhotonScatter {
                 store: false,
                 outcome: PhotonOutcome::Transfer,
             },
@@ -304,7 +311,7 @@ impl Material {
             Material::Normal(m) => m.spec > FTINY || m.trans * m.tspec > FTINY,
             Material::Aniso(m) => m.spec > FTINY || m.trans * m.tspec > FTINY,
             Material::Mirror(_) | Material::Glass(_) | Material::Dielectric(_) => true,
-            Material::Emitter(_) | Material::Antimatter(_) => false,
+            Material::Emitter(_) | Material::Antimatter(_) | Material::Mist(_) => false,
         }
     }
 

@@ -776,7 +776,6 @@ fn argument_errors_name_the_primitive() {
         PrimType::WgmdFunc,
         PrimType::Prism1,
         PrimType::Prism2,
-        PrimType::Mist,
     ] {
         let e = parse(kind, &[], &[]).unwrap_err().to_string();
         assert!(

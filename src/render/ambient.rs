@@ -62,6 +62,7 @@ impl Tracer {
                     primary: false,
                     irradiance: false,
                     clip: st.clip.clone(),
+                    medium: st.medium.clone(),
                 };
                 let (v, _) = self.radiance(hit.spawn_ray(dir), &child, rng);
                 sum += v * scale;

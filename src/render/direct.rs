@@ -84,7 +84,8 @@ impl Tracer {
                 break;
             }
             let c = &cands[next];
-            let t = self.shadow(hit, &c.sample, &world.sources[c.source]);
+            let t = self.shadow(hit, &c.sample, &world.sources[c.source])
+                * super::medium::ShadowMedium::transmittance(c.sample.dist);
             if t.bright() > 1e-6 {
                 let v = c.value * t;
                 out += v;

@@ -7,16 +7,17 @@
 //!   (hemisphere sampling) are its parts.
 //! * [`rtrace`]: the `rtrace` loop (rays from a stream, results in input order).
 //! * [`rpict`]: the `rpict` loop (a view's pixels with adaptive sampling, rows top down).
+//! * [`medium`]: participating media (`-me -ma -mg -ms`, `mist`) along ray segments.
 //! * [`analytic`]: a closed-form tracer for testing and benchmarking the drivers.
 //!
 //! Not yet supported by [`Tracer`]: virtual sources through mirrors and prisms (`-dr`,
-//! `-dp` are accepted and have no effect), the global participating medium (`-me -ma -mg
-//! -ms`), patterns and textures (see [`crate::world`]), the irradiance cache (`-aa -ar`),
+//! `-dp` are accepted and have no effect), patterns and textures (see [`crate::world`]), the irradiance cache (`-aa -ar`),
 //! ambient super-sampling (`-as`) and the `-aw` average.
 
 mod ambient;
 pub mod analytic;
 mod direct;
+pub mod medium;
 pub mod params;
 pub mod rpict;
 pub mod rtrace;

@@ -9,6 +9,7 @@
 //! which the direct calculation already covered). Randomness comes from one stream per work
 //! item, so results do not depend on threads.
 
+use super::medium::{MediumState, Segment};
 use super::params::RenderParams;
 use super::tracer::{HitSummary, RayResult, RayTracer, TraceRequest};
 use crate::geom::{Hit, IndexChain, MaterialRef, Ray};
@@ -50,10 +51,12 @@ pub(crate) struct RayState {
     /// `-i` requested for this trace.
     pub irradiance: bool,
     pub clip: ClipSet,
+    /// The participating medium the ray starts in (`medium.rs`).
+    pub medium: MediumState,
 }
 
 impl RayState {
-    fn primary(irradiance: bool) -> RayState {
+    fn primary(irradiance: bool, medium: &super::params::MediumParams) -> RayState {
         RayState {
             level: 0,
             weight: 1.0,
@@ -62,6 +65,7 @@ impl RayState {
             primary: true,
             irradiance,
             clip: ClipSet::default(),
+            medium: MediumState::global(medium),
         }
     }
 }
@@ -173,18 +177,35 @@ impl Tracer {
             set: st.clip.clone(),
             inside: 0,
         };
+        // The medium along the ray, and the segments travelled in a medium (folded into
+        // the value once it is known, `medium.rs`).
+        let mut medium = st.medium.clone();
+        let mut segments: Vec<Segment> = Vec::new();
         for _ in 0..MAX_PASSES {
             let Some(hit) = self.world.geometry.intersect(&ray, f64::INFINITY) else {
-                return (self.escape(ray.dir, st), f64::INFINITY);
+                let v = self.escape(ray.dir, st);
+                self.push_segment(&mut segments, &ray, f64::INFINITY, &medium);
+                return (self.fold_segments(v, &segments, rng), f64::INFINITY);
             };
             if is_clipped(&hit, &clip.set) {
                 clip.inside += if hit.front { 1 } else { -1 };
                 travelled += hit.t;
+                self.push_segment(&mut segments, &ray, hit.t, &medium);
                 ray = hit.spawn_ray(ray.dir);
                 continue;
             }
             let frame = shading_frame(&hit, ray.dir);
             let mut entry = self.world.material(hit.material);
+            if let Some(e) = entry {
+                if let Material::Mist(mist) = e.material {
+                    let before = medium.clone();
+                    let fixed = self.cross_mist(&mut medium, mist, frame.front());
+                    self.push_segment(&mut segments, &ray, hit.t, &fixed.unwrap_or(before));
+                    travelled += hit.t;
+                    ray = hit.spawn_ray(ray.dir);
+                    continue;
+                }
+            }
             let mut outcome = Outcome::Pass;
             for _ in 0..MAX_ALTERNATES {
                 let Some(e) = entry else {
@@ -192,8 +213,9 @@ impl Tracer {
                     break;
                 };
                 // Rays spawned here inherit the clip set the ray has reached.
-                let here = (clip.set != st.clip).then(|| RayState {
+                let here = (clip.set != st.clip || medium != st.medium).then(|| RayState {
                     clip: clip.set.clone(),
+                    medium: medium.clone(),
                     ..st.clone()
                 });
                 let st_here = here.as_ref().unwrap_or(st);
@@ -208,15 +230,19 @@ impl Tracer {
                     }
                 }
             }
+            self.push_segment(&mut segments, &ray, hit.t, &medium);
             match outcome {
-                Outcome::Value(v, extra) => return (v, travelled + hit.t + extra),
+                Outcome::Value(v, extra) => {
+                    let v = self.fold_segments(v, &segments, rng);
+                    return (v, travelled + hit.t + extra);
+                }
                 Outcome::Pass | Outcome::Alternate(_) => {
                     travelled += hit.t;
                     ray = hit.spawn_ray(ray.dir);
                 }
             }
         }
-        (Rgb::BLACK, travelled)
+        (self.fold_segments(Rgb::BLACK, &segments, rng), travelled)
     }
 
     /// A ray that leaves the scene: the distant source in its direction, as RADIANCE's
@@ -355,6 +381,7 @@ impl Tracer {
                 primary: st.primary && r.kind == SpawnKind::Transmitted,
                 irradiance: st.irradiance,
                 clip: st.clip.clone(),
+                medium: st.medium.after_surface(r.medium, &self.params.medium),
             };
             let (v, len) = self.radiance(hit.spawn_ray(r.dir), &child, rng);
             value += v * r.weight * scale;
@@ -372,6 +399,7 @@ impl Tracer {
         }
         // Direct last: its -dt threshold is relative to what the ray has so far.
         if shade.wants_direct() {
+            let _absorbing = super::medium::ShadowMedium::set(&st.medium);
             value += self.direct(hit, shade, st.weight, value, rng);
         }
         (value, extra)
@@ -448,7 +476,10 @@ enum Outcome {
 impl RayTracer for Tracer {
     fn trace(&self, ray: &Ray, request: &TraceRequest) -> RayResult {
         let mut rng = crate::sampling::stream(self.seed, RENDER_DOMAIN, request.sample_index);
-        let st = RayState::primary(request.irradiance_at_hit || self.params.irradiance);
+        let st = RayState::primary(
+            request.irradiance_at_hit || self.params.irradiance,
+            &self.params.medium,
+        );
         let (value, effective_length) = self.radiance(*ray, &st, &mut rng);
         RayResult {
             value,
@@ -485,7 +516,7 @@ impl RayTracer for Tracer {
         let shade = self.lamb.shade(&frame, &self.shade_params);
         let st = RayState {
             primary: false,
-            ..RayState::primary(false)
+            ..RayState::primary(false, &self.params.medium)
         };
         let mut value = Rgb::BLACK;
         for lobe in shade.ambient() {

@@ -1,0 +1,465 @@
+//! Participating media in the renderer (RADIANCE's `rayparticipate`, `srcscatter` and
+//! `m_mist`): the medium a ray travels in, and what it does to the light along one segment.
+//!
+//! * [`MediumState`]: extinction, albedo, Henyey-Greenstein eccentricity and the light
+//!   sources that scatter into the ray, carried down the ray tree in `RayState`. It starts
+//!   as the global medium (`-me -ma -mg`, no scattering sources: as in RADIANCE, only a
+//!   `mist` naming a source makes that source scatter) and changes where the ray crosses a
+//!   `mist` boundary ([`MediumState::cross_mist`]) or enters a dielectric
+//!   ([`MediumState::after_surface`]).
+//! * [`Tracer::participate`]: one segment of length `d` turns the radiance `L` arriving from
+//!   its far end into `L exp(-sigma_t d) + albedo * av * (1 - exp(-sigma_t d))` (the `-av`
+//!   ambient in-scattering) plus single scattering from the state's sources, sampled at
+//!   stratified points every `-ms` (one per source when `-ms 0`, at most 16), each with a
+//!   shadow ray and the HG phase function. A ray that leaves the scene travels an infinite
+//!   distance: it is extinguished entirely and gathers no source scattering (RADIANCE's
+//!   `FHUGE` length does the same).
+//! * Shadow rays see only absorption, `exp(-sigma_t (1 - albedo) d)` (RADIANCE's choice:
+//!   light scattered out of a shadow ray is assumed to be made up by light scattered in).
+//!
+//! Departures, all documented in docs/media.md: shadow rays use the medium at their origin
+//! for their whole length (mist boundaries they cross do not change it); relayed source
+//! names (`mirror>source`) and mist patterns are not supported; the weight reduction
+//! RADIANCE applies to rays spawned after a long extinction is not applied.
+
+use super::trace::Tracer;
+use crate::geom::{Hit, IndexChain, MaterialRef};
+use crate::material::{Medium, Mist, Rgb, FTINY, MAX_SCATTER_SOURCES};
+use crate::sampling::SampleRng;
+use crate::scene::PrimType;
+use crate::world::World;
+use glam::DVec3;
+use rand::Rng;
+use std::f64::consts::PI;
+
+use super::params::MediumParams;
+
+/// Most scattering samples along one segment, per source (RADIANCE's `MAXSSAMP`).
+pub const MAX_SCATTER_SAMPLES: usize = 16;
+/// Optical depth beyond which light is taken as fully extinguished (RADIANCE's cut-off).
+const OPAQUE_DEPTH: f64 = 92.0;
+
+/// The medium a ray travels in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MediumState {
+    /// Extinction (absorption plus scattering) per unit length.
+    pub extinction: Rgb,
+    /// Scattering albedo (scattering over extinction).
+    pub albedo: Rgb,
+    /// Henyey-Greenstein eccentricity.
+    pub eccentricity: f64,
+    /// Indices into `World::sources` of the sources scattering into the ray.
+    pub sources: Vec<usize>,
+}
+
+impl MediumState {
+    /// The global medium of `-me -ma -mg`.
+    pub fn global(p: &MediumParams) -> MediumState {
+        MediumState {
+            extinction: Rgb::new(p.extinction[0], p.extinction[1], p.extinction[2]),
+            albedo: Rgb::new(p.albedo[0], p.albedo[1], p.albedo[2]),
+            eccentricity: p.eccentricity,
+            sources: Vec::new(),
+        }
+    }
+
+    /// No medium at all (RADIANCE skips participation below `1/FHUGE`).
+    pub fn is_clear(&self) -> bool {
+        self.extinction.avg() <= 1e-10
+    }
+
+    /// Transmittance over `d` (infinite `d` gives black unless the medium is clear).
+    pub fn transmittance(&self, d: f64) -> Rgb {
+        optical(self.extinction, d)
+    }
+
+    /// What a shadow ray keeps over `d`: absorption only.
+    pub fn shadow_transmittance(&self, d: f64) -> Rgb {
+        let absorb = Rgb::new(
+            self.extinction.r * (1.0 - self.albedo.r),
+            self.extinction.g * (1.0 - self.albedo.g),
+            self.extinction.b * (1.0 - self.albedo.b),
+        );
+        optical(absorb, d)
+    }
+
+    /// The medium beyond a mist boundary crossed `entering` (at its front) or leaving it.
+    /// `sources` are the mist's sources resolved in the world. Returns the medium of the
+    /// segment just travelled when it turns out the ray started inside this mist (it leaves
+    /// a mist whose sources it did not have: RADIANCE then fixes the old segment), so the
+    /// caller can apply that instead.
+    pub fn cross_mist(
+        &mut self,
+        mist: &Mist,
+        sources: &[usize],
+        entering: bool,
+        global: &MediumParams,
+    ) -> Option<MediumState> {
+        if entering {
+            self.enter(mist, sources);
+            return None;
+        }
+        let before = self.sources.len();
+        self.sources.retain(|s| !sources.contains(s));
+        let mut fixed = None;
+        if !sources.is_empty() && before - self.sources.len() < sources.len() {
+            let mut old = self.clone();
+            old.sources = self.sources.clone();
+            // The segment was inside: the sources it lacked and the mist's medium apply.
+            old.enter(mist, sources);
+            fixed = Some(old);
+        }
+        let g = MediumState::global(global);
+        // Started inside: the mist's extinction was never added, so nothing comes off.
+        let off = if fixed.is_some() {
+            Rgb::BLACK
+        } else {
+            mist.extinction
+        };
+        self.extinction = Rgb::new(
+            (self.extinction.r - off.r).max(g.extinction.r),
+            (self.extinction.g - off.g).max(g.extinction.g),
+            (self.extinction.b - off.b).max(g.extinction.b),
+        );
+        if mist.albedo.is_some() {
+            self.albedo = g.albedo;
+        }
+        if mist.eccentricity.is_some() {
+            self.eccentricity = g.eccentricity;
+        }
+        fixed
+    }
+
+    fn enter(&mut self, mist: &Mist, sources: &[usize]) {
+        self.extinction += mist.extinction;
+        if let Some(a) = mist.albedo {
+            self.albedo = a;
+        }
+        if let Some(g) = mist.eccentricity {
+            self.eccentricity = g;
+        }
+        for &s in sources {
+            if !self.sources.contains(&s) && self.sources.len() < MAX_SCATTER_SOURCES {
+                self.sources.push(s);
+            }
+        }
+    }
+
+    /// The medium of a ray a material spawned with `medium`: a dielectric's interior absorbs
+    /// (the material applies that absorption itself, so the participating medium is clear
+    /// there, albedo zero), its exterior is the global medium again; sources stay.
+    pub fn after_surface(&self, medium: Medium, global: &MediumParams) -> MediumState {
+        match medium {
+            Medium::Inherit => self.clone(),
+            Medium::Absorbing(_) => MediumState {
+                extinction: Rgb::BLACK,
+                albedo: Rgb::BLACK,
+                eccentricity: self.eccentricity,
+                sources: self.sources.clone(),
+            },
+            Medium::Global => MediumState {
+                sources: self.sources.clone(),
+                ..MediumState::global(global)
+            },
+        }
+    }
+}
+
+fn optical(k: Rgb, d: f64) -> Rgb {
+    k.map(|k| {
+        let tau = k * d;
+        if k <= 0.0 || tau <= FTINY {
+            1.0
+        } else if tau > OPAQUE_DEPTH || tau.is_nan() {
+            0.0
+        } else {
+            (-tau).exp()
+        }
+    })
+}
+
+/// The Henyey-Greenstein phase function times 4 pi (1 for isotropic scattering), for the
+/// cosine between the propagation directions before and after scattering.
+pub fn henyey_greenstein(g: f64, cos_theta: f64) -> f64 {
+    if g.abs() <= FTINY {
+        return 1.0;
+    }
+    let d = 1.0 + g * g - 2.0 * g * cos_theta;
+    (1.0 - g * g) / (d * d.sqrt())
+}
+
+/// Samples along a segment of `length` at `-ms` spacing `ms` (RADIANCE's rule).
+pub fn scatter_sample_count(length: f64, ms: f64) -> usize {
+    if ms <= FTINY || !length.is_finite() {
+        return 1;
+    }
+    let n = (length / ms + 0.5).floor();
+    if n < 1.0 {
+        1
+    } else {
+        (n as usize).min(MAX_SCATTER_SAMPLES)
+    }
+}
+
+/// The world's sources a mist names (the last source of each name; unknown names and
+/// relayed names are skipped, see the module docs).
+pub fn mist_sources(world: &World, mist: &Mist) -> Vec<usize> {
+    let mut out = Vec::new();
+    for name in &mist.sources {
+        if let Some(i) = world.sources.iter().rposition(|s| &s.name == name) {
+            if !out.contains(&i) {
+                out.push(i);
+            }
+        }
+    }
+    out
+}
+
+/// One straight stretch of a ray through one medium.
+#[derive(Clone, Debug)]
+pub(crate) struct Segment {
+    pub origin: DVec3,
+    pub dir: DVec3,
+    /// Infinite for a ray leaving the scene.
+    pub length: f64,
+    pub medium: MediumState,
+}
+
+/// The absorption shadow rays of the direct calculation see: the medium of the surface
+/// being shaded, set around the call (the direct calculation has no ray state).
+pub(crate) struct ShadowMedium {
+    previous: Option<MediumState>,
+}
+
+thread_local! {
+    static SHADOW_MEDIUM: std::cell::RefCell<Option<MediumState>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+impl ShadowMedium {
+    /// Shadow rays on this thread see `medium` until the guard is dropped.
+    pub(crate) fn set(medium: &MediumState) -> ShadowMedium {
+        let next = (!medium.is_clear()).then(|| medium.clone());
+        ShadowMedium {
+            previous: SHADOW_MEDIUM.with(|m| m.replace(next)),
+        }
+    }
+
+    /// What a shadow ray of length `dist` keeps in the current medium.
+    pub(crate) fn transmittance(dist: f64) -> Rgb {
+        SHADOW_MEDIUM.with(|m| {
+            m.borrow()
+                .as_ref()
+                .map_or(Rgb::WHITE, |m| m.shadow_transmittance(dist))
+        })
+    }
+}
+
+impl Drop for ShadowMedium {
+    fn drop(&mut self) {
+        let previous = self.previous.take();
+        SHADOW_MEDIUM.with(|m| *m.borrow_mut() = previous);
+    }
+}
+
+impl Tracer {
+    /// Records a stretch of `ray` of `length` in `medium` (nothing when it is clear).
+    pub(crate) fn push_segment(
+        &self,
+        segments: &mut Vec<Segment>,
+        ray: &crate::geom::Ray,
+        length: f64,
+        medium: &MediumState,
+    ) {
+        if !medium.is_clear() {
+            segments.push(Segment {
+                origin: ray.origin,
+                dir: ray.dir,
+                length,
+                medium: medium.clone(),
+            });
+        }
+    }
+
+    /// The value at a ray's origin, given the value `far` at the end of its segments.
+    pub(crate) fn fold_segments(&self, far: Rgb, segments: &[Segment], rng: &mut SampleRng) -> Rgb {
+        segments
+            .iter()
+            .rev()
+            .fold(far, |v, seg| self.participate(v, seg, rng))
+    }
+
+    /// A ray crosses a mist boundary (front: entering). Returns the medium of the segment
+    /// just travelled if it differs from what the ray thought (it started inside).
+    pub(crate) fn cross_mist(
+        &self,
+        medium: &mut MediumState,
+        mist: &Mist,
+        entering: bool,
+    ) -> Option<MediumState> {
+        let sources = mist_sources(self.world(), mist);
+        medium.cross_mist(mist, &sources, entering, &self.params().medium)
+    }
+
+    /// The radiance `arriving` from the far end of `seg`, as seen from its origin.
+    pub(crate) fn participate(&self, arriving: Rgb, seg: &Segment, rng: &mut SampleRng) -> Rgb {
+        let m = &seg.medium;
+        if m.is_clear() {
+            return arriving;
+        }
+        let t = m.transmittance(seg.length);
+        let mut v = arriving * t;
+        if m.albedo.max() <= FTINY {
+            return v;
+        }
+        let av = self.params().ambient.value;
+        v += m.albedo * Rgb::new(av[0], av[1], av[2]) * (Rgb::WHITE - t);
+        v + self.source_scattering(seg, rng)
+    }
+
+    /// Single scattering into `seg` from its medium's sources.
+    fn source_scattering(&self, seg: &Segment, rng: &mut SampleRng) -> Rgb {
+        let m = &seg.medium;
+        if m.sources.is_empty() || m.eccentricity >= 1.0 - FTINY || !seg.length.is_finite() {
+            return Rgb::BLACK;
+        }
+        let n = scatter_sample_count(seg.length, self.params().medium.sampling_distance);
+        let world = self.world();
+        let jitter = self.params().direct.jitter;
+        let mut out = Rgb::BLACK;
+        let mut samples = Vec::new();
+        for &si in &m.sources {
+            let Some(src) = world.sources.get(si) else {
+                continue;
+            };
+            for j in 0..n {
+                let t = seg.length * (j as f64 + rng.gen::<f64>()) / n as f64;
+                let reach = m.transmittance(t);
+                if reach.avg() <= FTINY {
+                    break;
+                }
+                let point = seg.origin + seg.dir * t;
+                samples.clear();
+                // One sample over the whole source (`-ds 0`), as RADIANCE's `nopart`.
+                src.samples(point, 0.0, jitter, rng, &mut samples);
+                let Some(s) = samples.first() else { continue };
+                let lit = self.shadow(&self.point_hit(point, s.dir), s, src);
+                let lit = lit * m.shadow_transmittance(s.dist) * src.radiance();
+                if lit.bright() <= FTINY {
+                    continue;
+                }
+                let phase = henyey_greenstein(m.eccentricity, seg.dir.dot(s.dir));
+                let scale = phase * s.omega * seg.length / (4.0 * PI * n as f64);
+                out += lit * m.extinction * m.albedo * reach * scale;
+            }
+        }
+        out
+    }
+
+    /// A stand-in hit at a point in space, for shadow rays from inside a medium.
+    fn point_hit(&self, point: DVec3, toward: DVec3) -> Hit {
+        Hit {
+            t: 0.0,
+            point,
+            normal: toward,
+            shading_normal: toward,
+            front: true,
+            uv: [0.0; 2],
+            object_to_world: None,
+            chain: IndexChain::single(u32::MAX),
+            scene: u32::MAX,
+            mesh: None,
+            kind: PrimType::Sphere,
+            material: MaterialRef::Void,
+            extent: 0.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(ext: f64, alb: f64, g: f64) -> MediumParams {
+        MediumParams {
+            extinction: [ext; 3],
+            albedo: [alb; 3],
+            eccentricity: g,
+            sampling_distance: 0.0,
+        }
+    }
+
+    #[test]
+    fn hg_is_normalised_over_the_sphere() {
+        // Integral of P/(4 pi) over the sphere = 1, by the midpoint rule in cos (1e-4 from
+        // 20000 intervals on a smooth integrand).
+        for g in [0.0, 0.3, -0.5, 0.8] {
+            let n = 20000;
+            let sum: f64 = (0..n)
+                .map(|k| {
+                    let c = -1.0 + (k as f64 + 0.5) * 2.0 / n as f64;
+                    henyey_greenstein(g, c) * 2.0 / n as f64
+                })
+                .sum();
+            assert!((sum / 2.0 - 1.0).abs() < 1e-4, "g {g}: {sum}");
+        }
+        assert!(henyey_greenstein(0.5, 1.0) > henyey_greenstein(0.5, -1.0));
+    }
+
+    #[test]
+    fn transmittance_and_cutoffs() {
+        let m = MediumState::global(&params(0.5, 0.4, 0.0));
+        let t = m.transmittance(2.0);
+        assert!((t.r - (-1.0f64).exp()).abs() < 1e-15);
+        assert_eq!(m.transmittance(f64::INFINITY), Rgb::BLACK);
+        let s = m.shadow_transmittance(2.0);
+        assert!((s.g - (-0.6f64).exp()).abs() < 1e-15);
+        let clear = MediumState::global(&params(0.0, 0.0, 0.0));
+        assert!(clear.is_clear());
+        assert_eq!(clear.transmittance(f64::INFINITY), Rgb::WHITE);
+    }
+
+    #[test]
+    fn sample_counts_follow_ms() {
+        assert_eq!(scatter_sample_count(10.0, 0.0), 1);
+        assert_eq!(scatter_sample_count(10.0, 4.0), 3);
+        assert_eq!(scatter_sample_count(0.1, 4.0), 1);
+        assert_eq!(scatter_sample_count(1e6, 0.1), MAX_SCATTER_SAMPLES);
+    }
+
+    #[test]
+    fn mist_crossings_add_and_restore() {
+        let global = params(0.01, 0.5, 0.1);
+        let mist = Mist {
+            sources: vec!["lamp".into()],
+            extinction: Rgb::gray(0.2),
+            albedo: Some(Rgb::gray(0.9)),
+            eccentricity: Some(0.6),
+        };
+        let mut m = MediumState::global(&global);
+        assert_eq!(m.cross_mist(&mist, &[3], true, &global), None);
+        assert!((m.extinction.r - 0.21).abs() < 1e-12);
+        assert_eq!((m.albedo, m.eccentricity, m.sources.clone()), (Rgb::gray(0.9), 0.6, vec![3]));
+        assert_eq!(m.cross_mist(&mist, &[3], false, &global), None);
+        let g = MediumState::global(&global);
+        assert!((m.extinction.r - g.extinction.r).abs() < 1e-12);
+        assert_eq!((m.albedo, m.eccentricity, m.sources.len()), (g.albedo, 0.1, 0));
+        // A ray starting inside: leaving fixes the segment it travelled.
+        let mut m = MediumState::global(&global);
+        let fixed = m.cross_mist(&mist, &[3], false, &global).expect("started inside");
+        assert!((fixed.extinction.r - 0.21).abs() < 1e-12);
+        assert_eq!(fixed.sources, vec![3]);
+        assert_eq!(m, MediumState::global(&global));
+    }
+
+    #[test]
+    fn dielectric_interiors_clear_the_medium() {
+        let global = params(0.1, 0.5, 0.0);
+        let mut m = MediumState::global(&global);
+        m.sources.push(1);
+        let inside = m.after_surface(Medium::Absorbing(Rgb::gray(2.0)), &global);
+        assert!(inside.is_clear() && inside.sources == vec![1]);
+        let out = inside.after_surface(Medium::Global, &global);
+        assert_eq!(out, m);
+    }
+}
