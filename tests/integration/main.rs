@@ -3,6 +3,7 @@
 
 mod common;
 mod gendaylit;
+mod media;
 mod mesh_tools;
 mod mkpmap;
 mod oconv;

@@ -1,0 +1,282 @@
+//! Participating media through the programs: transmittance of a mist slab and of the global
+//! medium, single scattering from a small sphere light against a numerical integral, a
+//! spotlight's beam in rpict, and (when ../shared is present) the peer suite's mist scene.
+
+use crate::common::{peer_dir, run_tool};
+use radphoton::picture::Picture;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
+const RPICT: &str = env!("CARGO_BIN_EXE_rpict");
+const OCONV: &str = env!("CARGO_BIN_EXE_oconv");
+
+/// An axis-aligned box of polygons with outward normals, made of `m`.
+fn boxed(m: &str, name: &str, lo: [f64; 3], hi: [f64; 3]) -> String {
+    let c = |i: usize| -> [f64; 3] {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    // Faces as corner indices, counter-clockwise seen from outside.
+    let faces = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut s = String::new();
+    for (k, f) in faces.iter().enumerate() {
+        s += &format!("{m} polygon {name}.{k} 0 0 12");
+        for &i in f {
+            let p = c(i);
+            s += &format!(" {} {} {}", p[0], p[1], p[2]);
+        }
+        s += "\n";
+    }
+    s
+}
+
+fn octree(scene: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.rad"), scene).unwrap();
+    let out = run_tool(OCONV, &["scene.rad"], dir.path());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let oct = dir.path().join("scene.oct");
+    std::fs::write(&oct, &out.stdout).unwrap();
+    (dir, oct)
+}
+
+fn rtrace(args: &[&str], input: &str, dir: &Path) -> Vec<[f64; 3]> {
+    let mut child = Command::new(RTRACE)
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let input = input.as_bytes().to_vec();
+    let feeder = std::thread::spawn(move || {
+        let _ = stdin.write_all(&input);
+    });
+    let out: Output = child.wait_with_output().unwrap();
+    feeder.join().unwrap();
+    assert!(out.status.success(), "rtrace: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+/// A glow of radiance 1 at z = -10 behind a non-scattering mist slab 2 thick (z -1..1).
+fn slab_scene() -> String {
+    let mut s = String::from(
+        "void glow white_glow 0 0 4 1 1 1 0\n\
+         white_glow polygon backdrop 0 0 12 -50 -50 -10 50 -50 -10 50 50 -10 -50 50 -10\n\
+         void mist slab 0 0 7 .5 .3 .1 0 0 0 0\n",
+    );
+    s += &boxed("slab", "slab", [-5.0, -5.0, -1.0], [5.0, 5.0, 1.0]);
+    s
+}
+
+#[test]
+fn mist_slab_transmits_exp_minus_sigma_d() {
+    let (dir, oct) = octree(&slab_scene());
+    let o = oct.to_str().unwrap();
+    // Straight down from z = 5 and slanted (path 2/cos through the slab).
+    let slant = (0.3f64, 0.0f64, -1.0f64);
+    let len = (slant.0 * slant.0 + slant.2 * slant.2).sqrt();
+    let input = format!("0 0 5 0 0 -1\n0 0 5 {} 0 {}\n", slant.0 / len, slant.2 / len);
+    let v = rtrace(&["-h", "-ab", "0", o], &input, dir.path());
+    // Tolerance 0.1 %: the result is deterministic, only float rounding and the
+    // 4-byte-per-channel output format are in the way.
+    for (k, ext) in [0.5, 0.3, 0.1].into_iter().enumerate() {
+        let expect = (-ext * 2.0f64).exp();
+        assert!((v[0][k] / expect - 1.0).abs() < 1e-3, "{:?} vs {expect}", v[0]);
+        let expect = (-ext * 2.0 * len / 1.0f64).exp();
+        assert!((v[1][k] / expect - 1.0).abs() < 1e-3, "{:?} vs {expect}", v[1]);
+    }
+    // The global medium adds along the whole 15 units to the glow.
+    let v = rtrace(
+        &["-h", "-ab", "0", "-me", ".02", ".02", ".02", "-ma", "0", "0", "0", o],
+        "0 0 5 0 0 -1\n",
+        dir.path(),
+    );
+    let expect = (-0.5f64 * 2.0 - 0.02 * 15.0).exp();
+    assert!((v[0][0] / expect - 1.0).abs() < 1e-3, "{:?} vs {expect}", v[0]);
+    // A ray leaving the scene in a medium is extinguished; the -av in-scattering remains.
+    let v = rtrace(
+        &["-h", "-ab", "0", "-me", ".02", ".02", ".02", "-ma", ".5", ".5", ".5", "-av", ".2", ".2", ".2", o],
+        "0 0 5 0 0 1\n",
+        dir.path(),
+    );
+    assert!((v[0][1] - 0.1).abs() < 1e-4, "{:?}", v[0]);
+}
+
+/// Single scattering from a sphere light of radius `R` at the origin, seen along the line
+/// y = 1 through a mist cube naming it as its source.
+#[test]
+fn single_scattering_matches_the_integral() {
+    let (sigma, albedo, g, radius, le) = (0.2, 0.8, 0.4, 0.02, 1000.0);
+    let scene = format!(
+        "void light lamp 0 0 3 {le} {le} {le}\n\
+         lamp sphere bulb 0 0 4 0 0 0 {radius}\n\
+         void mist fog 1 bulb 0 7 {sigma} {sigma} {sigma} {albedo} {albedo} {albedo} {g}\n{}",
+        boxed("fog", "cube", [-5.0; 3], [5.0; 3])
+    );
+    let (dir, oct) = octree(&scene);
+    let rays = 2000;
+    let input = "-6 1 0 1 0 0\n".repeat(rays);
+    let v = rtrace(&["-h", "-ab", "0", "-ms", ".5", oct.to_str().unwrap()], &input, dir.path());
+    assert_eq!(v.len(), rays);
+    let vals: Vec<f64> = v.iter().map(|c| c[0]).collect();
+    let mean = vals.iter().sum::<f64>() / rays as f64;
+    let var = vals.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (rays - 1) as f64;
+    let se = (var / rays as f64).sqrt();
+    // Reference: the integral over the path x in [-5, 5] (t = x + 5 from the entry) of
+    // sigma albedo exp(-sigma t) HG(g, cos)/(4 pi) L_e omega(r) exp(-sigma (1-albedo) r),
+    // omega the sphere's solid angle 2 pi (1 - sqrt(1 - R^2/r^2)); the midpoint rule with
+    // 200000 steps is exact to far below the tolerance.
+    let n = 200_000;
+    let mut reference = 0.0;
+    for k in 0..n {
+        let x = -5.0 + (k as f64 + 0.5) * 10.0 / n as f64;
+        let t = x + 5.0;
+        let r = (x * x + 1.0f64).sqrt();
+        let cos = -x / r;
+        let hg = (1.0 - g * g) / (1.0 + g * g - 2.0 * g * cos).powf(1.5);
+        let omega = 2.0 * std::f64::consts::PI * (1.0 - (1.0 - radius * radius / (r * r)).sqrt());
+        reference += sigma * albedo * (-sigma * t).exp() * hg / (4.0 * std::f64::consts::PI)
+            * le
+            * omega
+            * (-sigma * (1.0 - albedo) * r).exp()
+            * 10.0
+            / n as f64;
+    }
+    // Tolerance: 4 standard errors of the mean of the -ms sampling noise (the estimator is
+    // unbiased), plus 0.5 % for the solid angle the source sampling assigns a sphere.
+    let tol = 4.0 * se + 0.005 * reference;
+    assert!(
+        (mean - reference).abs() < tol,
+        "mean {mean} +- {se}, reference {reference}"
+    );
+    assert!(se < 0.05 * reference, "noise {se} too large for a useful test");
+}
+
+/// A spotlight pointing down through a mist cylinder around its beam, viewed from the
+/// side: the beam's pixels are brighter than the mist beside it.
+#[test]
+fn spotlight_beam_shows_in_rpict() {
+    let mut scene = String::from(
+        "void spotlight spot 0 0 7 500 500 500 20 0 0 -1\n\
+         spot ring lamp 0 0 8 0 0 4 0 0 -1 0 .1\n\
+         void mist beam 1 lamp 0 0\n\
+         beam cylinder beamvol 0 0 7 0 0 4.01 0 0 -0.5 1.2\n\
+         beam ring beamtop 0 0 8 0 0 4.01 0 0 1 0 1.2\n\
+         beam ring beambot 0 0 8 0 0 -0.5 0 0 -1 0 1.2\n\
+         void plastic black 0 0 5 0 0 0 0 0\n\
+         black polygon floor 0 0 12 -10 -10 -1 10 -10 -1 10 10 -1 -10 10 -1\n",
+    );
+    scene += "";
+    let (dir, oct) = octree(&scene);
+    let out = run_tool(
+        RPICT,
+        &[
+            "-vtv", "-vp", "0", "-8", "2", "-vd", "0", "1", "0", "-vh", "40", "-vv", "40", "-x", "24",
+            "-y", "24", "-ab", "0", "-me", ".05", ".05", ".05", "-ma", "1", "1", "1", "-ms", ".3",
+            "-o", "out.hdr", oct.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let pic = Picture::read(dir.path().join("out.hdr")).unwrap();
+    let (w, h) = (pic.width, pic.height);
+    // The beam is the middle columns; the sides see only mist without a source.
+    let mid_row = h / 2;
+    let centre = pic.pixel(w / 2, mid_row)[1];
+    let side = pic.pixel(1, mid_row)[1].max(pic.pixel(w - 2, mid_row)[1]);
+    assert!(centre > 0.0 && centre > 20.0 * side.max(1e-9), "beam {centre}, beside {side}");
+}
+
+/// The peer suite's mist scene renders (small and direct-only, to stay fast), and its
+/// picture is compared with the reference for the record in docs/media.md.
+#[test]
+fn peer_mist_scene_renders() {
+    let Some(peer) = peer_dir() else {
+        eprintln!("skipped: ../shared/peer is not present");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let files = [
+        "basic.mat",
+        "diorama_walls.rad",
+        "closed_end.rad",
+        "front_cap.rad",
+        "gymbal.rad",
+        "mist.rad",
+        "spotlights.rad",
+        "spotcones.rad",
+    ];
+    let mut args: Vec<String> = Vec::new();
+    for f in files {
+        args.push(peer.join(f).to_string_lossy().into_owned());
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    // mist.rad runs `!genbox`: ours, found beside oconv.
+    let bin = Path::new(OCONV).parent().unwrap().to_path_buf();
+    let path = std::env::join_paths(
+        std::iter::once(bin).chain(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())),
+    )
+    .unwrap();
+    let out = Command::new(OCONV)
+        .arg("-f")
+        .args(&args)
+        .env("PATH", path)
+        .current_dir(&peer)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let oct = dir.path().join("mist.oct");
+    std::fs::write(&oct, &out.stdout).unwrap();
+    let out = run_tool(
+        RPICT,
+        &[
+            "-vp", "0.1", "3.2", "2.8", "-vd", "-2.7336", "-0.482008", "-1.02483", "-vh", "45",
+            "-vv", "45", "-x", "32", "-y", "32", "-ab", "0", "-av", ".011", ".011", ".011",
+            "-bv-", "-ps", "1", "-ms", "1", "-u+",
+            "-o", "mist.hdr", oct.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let pic = Picture::read(dir.path().join("mist.hdr")).unwrap();
+    let mut sum = 0.0f64;
+    for y in 0..pic.height {
+        for x in 0..pic.width {
+            let p = pic.pixel(x, y);
+            assert!(p.iter().all(|c| c.is_finite() && *c >= 0.0));
+            sum += p[1] as f64;
+        }
+    }
+    let ours = sum / (pic.width * pic.height) as f64;
+    let reference = Picture::read(peer.join("ref/mist_def.hdr")).unwrap();
+    let refmean = reference.pixels.iter().map(|p| p[1] as f64).sum::<f64>()
+        / reference.pixels.len() as f64
+        / reference.header.exposure();
+    // Loose: the reference has -ab 1 and the BRTDfunc gymbal we leave out (docs/media.md
+    // records the full comparison: mean ratio 1.08 at 128x128).
+    let ratio = ours / refmean;
+    assert!((0.7..1.4).contains(&ratio), "mean {ours} vs reference {refmean}");
+    eprintln!("peer mist: mean ratio {ratio:.3}");
+}
