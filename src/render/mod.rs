@@ -7,6 +7,7 @@
 //!   (hemisphere sampling) are its parts.
 //! * [`rtrace`]: the `rtrace` loop (rays from a stream, results in input order).
 //! * [`rpict`]: the `rpict` loop (a view's pixels with adaptive sampling, rows top down).
+//! * [`medium`]: participating media (`-me -ma -mg -ms`, `mist`) along ray segments.
 //! * [`analytic`]: a closed-form tracer for testing and benchmarking the drivers.
 //!
 //! * `relay`: virtual sources through planar mirrors (`-dr`, `-dp`).
@@ -19,6 +20,7 @@
 mod ambient;
 pub mod analytic;
 mod direct;
+pub mod medium;
 pub mod params;
 mod patterned;
 mod relay;

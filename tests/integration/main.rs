@@ -4,6 +4,7 @@
 mod common;
 mod gather;
 mod gendaylit;
+mod media;
 mod mesh_tools;
 mod mkpmap;
 mod modifiers;
