@@ -15,6 +15,7 @@
 //! Paths are split into chunks over a rayon pool; the store sorts its photons, so the files
 //! are identical for any thread count.
 
+use super::emission::{EmissionError, EmissionParams, EmissionPlan};
 use super::precompute;
 use super::trace::{Deposit, PathEnd, PathTracer};
 use super::{MapRequest, Slot, TARGET_TOLERANCE};
@@ -25,7 +26,7 @@ use radphoton_storage::{BuildOptions, MapBuilder, MapKind, Photon, PhotonFlags, 
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Paths per parallel work item.
@@ -92,7 +93,38 @@ pub struct DistribParams {
     pub build: BuildOptions,
     /// `-apo`/`-apO` port modifiers.
     pub ports: Vec<super::port::PortSpec>,
+    /// `-ds`, `-dp`: emission partitions and distributions.
+    pub emission: EmissionParams,
+    /// Set (e.g. by a signal handler) to stop: the run ends with [`DistribError::Interrupted`]
+    /// and leaves no map behind.
+    pub cancel: Option<Arc<AtomicBool>>,
+    /// Called about ten times a second with the progress (a terminal progress bar).
+    pub on_progress: Option<ProgressHook>,
 }
+
+/// A progress callback (see [`DistribParams::on_progress`]).
+#[derive(Clone)]
+pub struct ProgressHook(pub Arc<dyn Fn(&ProgressSnapshot) + Send + Sync>);
+
+impl std::fmt::Debug for ProgressHook {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ProgressHook")
+    }
+}
+
+/// Where a distribution is, for a progress display.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProgressSnapshot {
+    /// Paths traced in the current pass, and planned for it.
+    pub emitted: u64,
+    pub planned: u64,
+    /// Photons stored in the current pass: global, caustic, direct.
+    pub stored: [u64; 3],
+    /// 0 while prepasses run, then the storing pass number.
+    pub pass: u32,
+    pub elapsed: Duration,
+}
+
 
 impl Default for DistribParams {
     fn default() -> DistribParams {
@@ -116,6 +148,9 @@ impl Default for DistribParams {
             command_line: String::new(),
             build: BuildOptions::default(),
             ports: Vec::new(),
+            emission: EmissionParams::default(),
+            cancel: None,
+            on_progress: None,
         }
     }
 }
@@ -144,6 +179,10 @@ pub enum DistribError {
     },
     #[error("{0}")]
     Port(#[from] super::port::PortError),
+    #[error("{0}")]
+    Emission(EmissionError),
+    #[error("interrupted: no photon map written")]
+    Interrupted,
     #[error("{0}")]
     Storage(#[from] radphoton_storage::Error),
     #[error("cannot build the thread pool: {0}")]
@@ -189,6 +228,7 @@ struct Progress {
     planned: AtomicU64,
     runaways: AtomicU64,
     warned: AtomicBool,
+    pass: std::sync::atomic::AtomicU32,
 }
 
 impl Progress {
@@ -223,13 +263,17 @@ pub fn run(
         }
     }
     let ports = super::port::collect(world, &params.ports)?;
-    let no_flux = if ports.is_empty() {
-        DistribError::NoFlux
-    } else {
-        DistribError::NoPortFlux
-    };
-    let mut tracer =
-        PathTracer::with_ports(world, params.seed, params.shade, ports).ok_or(no_flux)?;
+    let plan = EmissionPlan::build(world, &ports, &params.emission, params.seed).map_err(
+        |e| match e {
+            EmissionError::NoFlux => DistribError::NoFlux,
+            EmissionError::NoPortFlux => DistribError::NoPortFlux,
+            e => DistribError::Emission(e),
+        },
+    )?;
+    for w in plan.warnings() {
+        log(&format!("warning - {w}"));
+    }
+    let mut tracer = PathTracer::with_plan(world, params.seed, params.shade, plan);
     tracer.max_bounces = params.max_bounces;
     tracer.max_distance = params.max_distance;
     tracer.wants = [false; 3];
@@ -246,6 +290,7 @@ pub fn run(
         planned: AtomicU64::new(0),
         runaways: AtomicU64::new(0),
         warned: AtomicBool::new(false),
+        pass: Default::default(),
     };
     let ctx = Ctx {
         tracer: &tracer,
@@ -256,9 +301,9 @@ pub fn run(
     };
     let done = AtomicBool::new(false);
     std::thread::scope(|scope| {
-        if params.report_interval > 0.0 {
+        if params.report_interval > 0.0 || params.on_progress.is_some() {
             let (p, d) = (&progress, &done);
-            scope.spawn(move || reporter(p, d, params.report_interval, start, log));
+            scope.spawn(move || reporter(p, d, params, start, log));
         }
         let r = pool.install(|| distribute(&ctx, &slots, start));
         done.store(true, Ordering::Relaxed);
@@ -269,17 +314,46 @@ pub fn run(
 fn reporter(
     progress: &Progress,
     done: &AtomicBool,
-    interval: f64,
+    params: &DistribParams,
     start: Instant,
     log: &(dyn Fn(&str) + Sync),
 ) {
+    let interval = params.report_interval;
     let mut next = interval;
+    let mut ticks = 0u64;
     while !done.load(Ordering::Relaxed) {
         std::thread::sleep(Duration::from_millis(50));
-        if start.elapsed().as_secs_f64() >= next {
+        ticks += 1;
+        if let (Some(hook), true) = (&params.on_progress, ticks % 2 == 0) {
+            (hook.0)(&progress.snapshot(start));
+        }
+        if interval > 0.0 && start.elapsed().as_secs_f64() >= next {
             log(&progress.line(start));
             next += interval;
         }
+    }
+}
+
+impl Progress {
+    fn snapshot(&self, start: Instant) -> ProgressSnapshot {
+        let s = |k: Slot| self.stored[k as usize].load(Ordering::Relaxed);
+        ProgressSnapshot {
+            emitted: self.emitted.load(Ordering::Relaxed),
+            planned: self.planned.load(Ordering::Relaxed),
+            stored: [s(Slot::Global), s(Slot::Caustic), s(Slot::Direct)],
+            pass: self.pass.load(Ordering::Relaxed),
+            elapsed: start.elapsed(),
+        }
+    }
+}
+
+impl Ctx<'_> {
+    /// A stop was asked for (Ctrl-C, SIGTERM).
+    fn cancelled(&self) -> bool {
+        self.params
+            .cancel
+            .as_ref()
+            .is_some_and(|c| c.load(Ordering::Relaxed))
     }
 }
 
@@ -335,6 +409,9 @@ fn distribute(
         prepasses += 1;
         ctx.progress.planned.store(emitted, Ordering::Relaxed);
         let c = count_range(ctx, counted, emitted);
+        if ctx.cancelled() {
+            return Err(DistribError::Interrupted);
+        }
         for s in 0..3 {
             counts[s] += c[s];
         }
@@ -370,7 +447,13 @@ fn distribute(
     let mut pass = 0u32;
     while !pending.is_empty() {
         pass += 1;
+        ctx.progress.pass.store(pass, Ordering::Relaxed);
         let stored = store_pass(ctx, slots, &pending, &emit)?;
+        if ctx.cancelled() {
+            // Dropping the unfinished builds removes their temporary files.
+            drop(stored);
+            return Err(DistribError::Interrupted);
+        }
         traced += pending.iter().map(|&s| emit[s as usize]).max().unwrap_or(0);
         let mut still = Vec::new();
         for (s, (count, builder)) in stored {
@@ -405,6 +488,13 @@ fn distribute(
             });
         }
         pending = still;
+    }
+    if ctx.cancelled() {
+        // Stopped while the last maps were being written: take them back.
+        for o in &outcomes {
+            let _ = std::fs::remove_file(&o.path);
+        }
+        return Err(DistribError::Interrupted);
     }
     if params.report_interval > 0.0 {
         (ctx.log)(&ctx.progress.line(start));
@@ -485,6 +575,9 @@ fn count_range(ctx: &Ctx<'_>, from: u64, to: u64) -> [u64; 3] {
             let lo = from + c * CHUNK_PATHS;
             let hi = (lo + CHUNK_PATHS).min(to);
             let mut n = [0u64; 3];
+            if ctx.cancelled() {
+                return n;
+            }
             for i in lo..hi {
                 let end = ctx.tracer.trace(i, &mut |d: Deposit| {
                     if accepts(ctx, &d) {
@@ -563,6 +656,9 @@ fn store_pass(
         let lo = c * CHUNK_PATHS;
         let hi = (lo + CHUNK_PATHS).min(total);
         let mut n = [0u64; 3];
+        if ctx.cancelled() {
+            return;
+        }
         for i in lo..hi {
             let end = ctx.tracer.trace(i, &mut |d: Deposit| {
                 let s = d.slot as usize;

@@ -18,6 +18,7 @@
 
 pub mod check;
 pub mod distribute;
+pub mod emission;
 pub mod port;
 pub mod precompute;
 pub mod trace;

@@ -11,7 +11,7 @@
 
 use crate::geom::{Polygon, Warnings};
 use crate::material::Rgb;
-use crate::scene::{Modifier, PrimType};
+use crate::scene::{Modifier, ObjIndex, PrimType};
 use crate::source::shape::{cone_direction, mean_cosine_in_cone};
 use crate::source::{LightSource, SourceShape};
 use crate::world::World;
@@ -54,6 +54,8 @@ pub enum PortError {
 #[derive(Clone, Debug)]
 pub struct Port {
     pub name: String,
+    /// The port's primitive (top scene): its own surface never occludes it.
+    pub prim: ObjIndex,
     pub shape: SourceShape,
     /// Unit normal of the emitting side.
     pub normal: DVec3,
@@ -65,7 +67,7 @@ pub fn collect(world: &World, specs: &[PortSpec]) -> Result<Vec<Port>, PortError
     let mut ports = Vec::new();
     for spec in specs {
         let mut used = false;
-        for prim in &scene.prims {
+        for (index, prim) in scene.prims.iter().enumerate() {
             if !prim.kind.is_surface() {
                 continue;
             }
@@ -94,6 +96,7 @@ pub fn collect(world: &World, specs: &[PortSpec]) -> Result<Vec<Port>, PortError
             for &s in sides {
                 ports.push(Port {
                     name: prim.name.clone(),
+                    prim: index as ObjIndex,
                     shape: shape.clone(),
                     normal: n * s,
                 });

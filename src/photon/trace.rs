@@ -5,15 +5,14 @@
 //! A path is a pure function of `(seed, index)`: its random numbers come from its own
 //! stream, so any split of paths over threads gives the same photons.
 
+use super::emission::{EmissionParams, EmissionPlan};
 use super::port::Port;
 use super::Slot;
-use crate::accel::Aabb;
 use crate::geom::{MaterialRef, Ray};
 use crate::material::{ClipAction, ClipSet, Material, Medium, PhotonOutcome, Rgb, ShadeParams};
 use crate::sampling::{stream, SampleRng};
 use crate::world::{is_clipped, shading_frame, World};
 use glam::DVec3;
-use rand::Rng;
 
 /// The sampling domain of photon paths (see [`crate::sampling::stream`]).
 pub const PHOTON_DOMAIN: u64 = 0x7068_6f74;
@@ -59,23 +58,9 @@ pub struct PathTracer<'w> {
     pub max_distance: f64,
     /// Which slots want photons: first hits (direct), global, caustic.
     pub wants: [bool; 3],
-    /// Emitters with their flux and cumulative mean flux (the selection CDF).
-    emitters: Vec<(Emitter, Rgb, f64)>,
-    ports: Vec<Port>,
-    total_flux: Rgb,
-    bounds: Aabb,
+    /// Every emitting partition and how photons leave it.
+    emission: EmissionPlan,
     offset: f64,
-}
-
-/// What emits a photon: a light source, or a distant source through a port side.
-#[derive(Clone, Copy, Debug)]
-enum Emitter {
-    Source(usize),
-    Port {
-        source: usize,
-        port: usize,
-        mean_cos: f64,
-    },
 }
 
 impl<'w> PathTracer<'w> {
@@ -85,94 +70,64 @@ impl<'w> PathTracer<'w> {
         PathTracer::with_ports(world, seed, shade, Vec::new())
     }
 
-    /// As [`PathTracer::new`], distant sources emitting through `ports` when there are any.
+    /// As [`PathTracer::new`], distant sources emitting through `ports` when there are any
+    /// (RADIANCE's default `-ds` and `-dp`).
     pub fn with_ports(
         world: &'w World,
         seed: u64,
         shade: ShadeParams,
         ports: Vec<Port>,
     ) -> Option<PathTracer<'w>> {
+        let plan = EmissionPlan::build(world, &ports, &EmissionParams::default(), seed).ok()?;
+        Some(PathTracer::with_plan(world, seed, shade, plan))
+    }
+
+    /// A tracer emitting as `plan` says.
+    pub fn with_plan(
+        world: &'w World,
+        seed: u64,
+        shade: ShadeParams,
+        plan: EmissionPlan,
+    ) -> PathTracer<'w> {
         let bounds = world.geometry.bounds();
-        let mut total = Rgb::BLACK;
-        let mut cdf = Vec::new();
-        let mut acc = 0.0;
-        let mut add = |e: Emitter, f: Rgb| {
-            if f.avg() > 0.0 && f.avg().is_finite() {
-                total += f;
-                acc += f.avg();
-                cdf.push((e, f, acc));
-            }
-        };
-        for (i, s) in world.sources.iter().enumerate() {
-            if s.is_distant() && !ports.is_empty() {
-                for (j, p) in ports.iter().enumerate() {
-                    let (f, mean_cos) = p.flux(s);
-                    let e = Emitter::Port {
-                        source: i,
-                        port: j,
-                        mean_cos,
-                    };
-                    add(e, f);
-                }
-            } else {
-                add(Emitter::Source(i), s.flux(&bounds));
-            }
-        }
-        if cdf.is_empty() {
-            return None;
-        }
         let diag = (bounds.max - bounds.min).length();
         let offset = if diag.is_finite() && diag > 0.0 {
             diag * 1e-9
         } else {
             1e-9
         };
-        Some(PathTracer {
+        PathTracer {
             world,
             seed,
             shade,
             max_bounces: 0,
             max_distance: 0.0,
             wants: [true; 3],
-            emitters: cdf,
-            ports,
-            total_flux: total,
-            bounds,
+            emission: plan,
             offset,
-        })
+        }
     }
 
     /// Total flux of all sources (watts per channel).
     pub fn total_flux(&self) -> Rgb {
-        self.total_flux
+        self.emission.total_flux()
+    }
+
+    /// The emission plan (partitions, emitters).
+    pub fn emission(&self) -> &EmissionPlan {
+        &self.emission
     }
 
     /// Traces path `index`, handing each deposit to `deposit`.
     pub fn trace(&self, index: u64, deposit: &mut impl FnMut(Deposit)) -> PathEnd {
         let mut rng = stream(self.seed, PHOTON_DOMAIN, index);
-        let x = rng.gen::<f64>() * self.emitters.last().map_or(0.0, |e| e.2);
-        let k = self.emitters.partition_point(|e| e.2 <= x);
-        let (emitter, e_flux, _) = self.emitters[k.min(self.emitters.len() - 1)];
-        let u: [f64; 4] = [rng.gen(), rng.gen(), rng.gen(), rng.gen()];
-        let (si, origin, dir, mut flux) = match emitter {
-            Emitter::Source(i) => {
-                let em = self.world.sources[i].sample_emission(u, &self.bounds);
-                (i, em.origin, em.dir, em.flux)
-            }
-            Emitter::Port {
-                source,
-                port,
-                mean_cos,
-            } => {
-                let p = &self.ports[port];
-                let (o, d, w) = p.sample(&self.world.sources[source], mean_cos, u);
-                (source, o + p.normal * self.offset, d, e_flux * w)
-            }
-        };
-        // Relative to one emission: choosing this emitter had probability its flux / total.
-        flux *= self.total_flux.avg() / e_flux.avg();
-        let mut ray = Ray::new(origin + dir * self.offset, dir);
-        let source = u16::try_from(si).unwrap_or(u16::MAX);
+        let e = self.emission.emit(index, &mut rng);
+        let mut flux = e.flux;
+        if flux.avg() <= 0.0 {
+            return PathEnd::Absorbed;
+        }
+        let mut ray = Ray::new(e.origin + e.dir * self.offset, e.dir);
+        let source = u16::try_from(e.source).unwrap_or(u16::MAX);
         self.follow(&mut ray, &mut flux, source, &mut rng, deposit)
     }
 

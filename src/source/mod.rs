@@ -12,6 +12,8 @@
 //! the top scene); they still glow when seen.
 
 pub mod emit;
+pub mod partition;
+pub mod pdf;
 pub mod shape;
 
 pub use emit::{emission_shares, Emission};
@@ -95,6 +97,22 @@ impl LightSource {
 
 /// The light sources of a world, and warnings about surfaces that cannot be sources.
 pub fn collect(world: &World) -> (Vec<LightSource>, Vec<String>) {
+    collect_with(world, false)
+}
+
+/// What emits photons: the world's light sources (same indices), then the distant glows
+/// (gensky's sky and ground `source`s), which the direct calculation leaves to the
+/// indirect one but RADIANCE's photon map emits from.
+pub fn photon_emitters(world: &World) -> Vec<LightSource> {
+    let mut all = world.sources.clone();
+    let (with_glows, _) = collect_with(world, true);
+    all.extend(with_glows.into_iter().filter(|s| {
+        s.is_distant() && matches!(s.emitter.kind, EmitterKind::Glow { .. })
+    }));
+    all
+}
+
+fn collect_with(world: &World, distant_glows: bool) -> (Vec<LightSource>, Vec<String>) {
     let scene = &world.scene;
     let mut sources = Vec::new();
     let mut warnings = Vec::new();
@@ -114,7 +132,12 @@ pub fn collect(world: &World) -> (Vec<LightSource>, Vec<String>) {
         };
         // Distant glows (skies) are left to the indirect calculation, as RADIANCE skips them.
         let glow = matches!(emitter.kind, EmitterKind::Glow { .. });
-        if !emitter.is_direct_source() || (glow && prim.kind == PrimType::Source) {
+        let distant_glow = glow && prim.kind == PrimType::Source;
+        if distant_glow {
+            if !distant_glows {
+                continue;
+            }
+        } else if !emitter.is_direct_source() {
             continue;
         }
         let mut w = Warnings::default();

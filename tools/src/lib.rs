@@ -4,6 +4,7 @@
 pub mod genscene;
 pub mod options;
 pub mod perez;
+pub mod progress_bar;
 pub mod render_defaults;
 pub mod render_options;
 pub mod render_setup;

@@ -14,7 +14,10 @@ use radphoton_tools::report;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Mutex;
+use radphoton::photon::distribute::{ProgressHook, ProgressSnapshot};
+use radphoton_tools::progress_bar::{short_count, ProgressBar};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 const PROG: &str = "mkpmap";
 
@@ -29,9 +32,6 @@ struct Options {
     sensors: Vec<String>,
     /// -e: diagnostics file.
     diagnostics: Option<PathBuf>,
-    /// -ds, -dp: accepted; emission is uniform over each source for now.
-    partition: f64,
-    pdf_samples: f64,
     /// -ma -me -mg.
     extinction: [f64; 3],
     verbose: bool,
@@ -46,8 +46,6 @@ fn defaults() -> Options {
         precompute_fraction: 0.25,
         sensors: Vec::new(),
         diagnostics: None,
-        partition: 0.01,
-        pdf_samples: 1000.0,
         extinction: [0.0; 3],
         verbose: false,
         show_defaults: false,
@@ -196,8 +194,20 @@ fn parse(args: &mut ArgCursor) -> Result<Options> {
             "-aE" => exclude.extend(modifier_list(args, &opt, true)?),
             "-ai" => include.extend(modifier_list(args, &opt, false)?),
             "-aI" => include.extend(modifier_list(args, &opt, true)?),
-            "-dp" => o.pdf_samples = args.value(&opt)?,
-            "-ds" => o.partition = args.value(&opt)?,
+            "-dp" => {
+                let v: f64 = args.value(&opt)?;
+                if !(v.is_finite() && v >= 0.0) {
+                    bail!("bad value {v} for option -dp: expected samples per steradian >= 0");
+                }
+                p.emission.pdf_samples = v;
+            }
+            "-ds" => {
+                let v: f64 = args.value(&opt)?;
+                if !v.is_finite() {
+                    bail!("bad value {v} for option -ds: expected a partition size ratio");
+                }
+                p.emission.partition = v;
+            }
             "-e" => o.diagnostics = Some(PathBuf::from(args.word(&opt)?)),
             "-i" => {
                 // The manual's photon heap increment: the store grows as it needs.
@@ -295,10 +305,13 @@ fn print_defaults(o: &Options) {
                 "off"
             }
         ),
-        format!("-dp  {:.1}\t\t\t\t# PDF samples / sr", o.pdf_samples),
+        format!(
+            "-dp  {:.1}\t\t\t\t# PDF samples / sr",
+            p.emission.pdf_samples
+        ),
         format!(
             "-ds  {:.6}\t\t\t\t# source partition size ratio",
-            o.partition
+            p.emission.partition
         ),
         "-e   (null)\t\t\t\t# diagnostics output file".into(),
         format!(
@@ -334,7 +347,27 @@ fn print_defaults(o: &Options) {
     }
 }
 
+/// Exit status after Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
+const INTERRUPTED: u8 = 130;
+
 fn main() -> ExitCode {
+    // Ctrl-C / SIGTERM set this; the distribution stops at its next chunk, drops its
+    // unfinished builds (their spill files go with them) and writes no map.
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let c = Arc::clone(&cancel);
+        if let Err(e) = ctrlc::set_handler(move || c.store(true, Ordering::SeqCst)) {
+            report::warn(PROG, format!("cannot catch interrupts: {e}"));
+        }
+    }
+    let code = run(Arc::clone(&cancel));
+    if cancel.load(Ordering::SeqCst) {
+        return ExitCode::from(INTERRUPTED);
+    }
+    code
+}
+
+fn run(cancel: Arc<AtomicBool>) -> ExitCode {
     report::run(PROG, || {
         let mut args = ArgCursor::from_env()?;
         let command_line = std::iter::once(PROG.to_string())
@@ -396,14 +429,39 @@ fn main() -> ExitCode {
             })?)),
             None => None,
         };
+        let bar = Arc::new(ProgressBar::stderr());
         let log = |line: &str| match &diag {
             Some(f) => {
                 let mut f = f.lock().unwrap_or_else(|e| e.into_inner());
                 let _ = writeln!(f, "{PROG}: {line}");
             }
-            None => eprintln!("{PROG}: {line}"),
+            None => bar.println(&format!("{PROG}: {line}")),
         };
-        let r = radphoton::photon::run(&world, &o.params, &o.maps, &log)?;
+        o.params.cancel = Some(cancel);
+        if bar.enabled() {
+            let b = Arc::clone(&bar);
+            o.params.on_progress = Some(ProgressHook(Arc::new(move |p: &ProgressSnapshot| {
+                let f = p.emitted as f64 / p.planned.max(1) as f64;
+                let what = if p.pass == 0 {
+                    "prepass".to_string()
+                } else {
+                    format!("pass {}", p.pass)
+                };
+                b.draw(
+                    f,
+                    &format!(
+                        "{what}: {}/{} photons emitted, {} stored, {:.0} s",
+                        short_count(p.emitted),
+                        short_count(p.planned),
+                        short_count(p.stored.iter().sum()),
+                        p.elapsed.as_secs_f64()
+                    ),
+                );
+            })));
+        }
+        let r = radphoton::photon::run(&world, &o.params, &o.maps, &log);
+        bar.clear();
+        let r = r?;
         if o.verbose || o.params.report_interval > 0.0 {
             for m in &r.maps {
                 log(&format!(

@@ -1,0 +1,588 @@
+//! The emission plan: every photon-emitting partition of the scene with its flux, and how a
+//! photon path draws its first ray from them (RADIANCE's `pmapsrc.c`, made deterministic
+//! and stratified).
+//!
+//! * Local sources (light, spotlight, glow with a radius) are cut into partitions of at most
+//!   `-ds` times the scene cube's size ([`crate::source::partition`]). An unmodified source
+//!   emits cosine-distributed (spotlights: uniformly in the cone, weighted by the cosine); a
+//!   source whose material carries a pattern (`brightfunc`, `colorfunc`, ...) gets an
+//!   emission distribution per partition, sampled at `-dp` cells per steradian
+//!   ([`crate::source::pdf`]).
+//! * Distant sources (`source` with light or glow: the sun, gensky's sky and ground) emit
+//!   from the six faces of the scene cube, cut the same way, each face with one emission
+//!   distribution over the source's cone (the pattern evaluated with the ray direction, as
+//!   a sky function wants), or, when photon ports are given, from the ports' partitions,
+//!   each with its own distribution in which directions occluded outside the port (the
+//!   partition's centre does not see the source) carry nothing.
+//!
+//! Partitions are picked in proportion to their flux by a Weyl sequence over the path
+//! index, so any prefix of paths covers the partitions evenly (to within a few photons),
+//! whatever the thread count; within a partition the point and direction come from the
+//! path's own random stream. Every photon carries the same mean flux (the plan's total
+//! flux), coloured by its direction's radiance.
+
+use super::port::Port;
+use crate::geom::{MaterialRef, Polygon, Ray, Warnings};
+use crate::material::Rgb;
+use crate::modifier::{CompileOptions, ModifierEval, ModifierTable};
+use crate::sampling::{mix64, SampleRng};
+use crate::scene::{Modifier, ObjIndex};
+use crate::source::partition::{partition, Cell};
+use crate::source::pdf::{Aperture, DirectionPdf};
+use crate::source::shape::cone_direction;
+use crate::source::{LightSource, SourceShape};
+use crate::world::World;
+use glam::DVec3;
+use rand::Rng;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// `-ds` and `-dp`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EmissionParams {
+    /// Partition size relative to the scene cube (`-ds`; 0 or less: one partition).
+    pub partition: f64,
+    /// Emission distribution cells per steradian (`-dp`).
+    pub pdf_samples: f64,
+}
+
+impl Default for EmissionParams {
+    /// RADIANCE 6.1's mkpmap defaults.
+    fn default() -> EmissionParams {
+        EmissionParams {
+            partition: 0.01,
+            pdf_samples: 1000.0,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum EmissionError {
+    #[error("the light sources emit no flux")]
+    NoFlux,
+    #[error("no flux passes the photon ports: check which side they emit to (-apo+ along the normal, -apo- against it, -apo0 both), and that they see the sky")]
+    NoPortFlux,
+    #[error("light source patterns: {0}")]
+    Modifier(String),
+}
+
+/// One emitted photon ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Emitted {
+    /// Index into [`EmissionPlan::sources`].
+    pub source: usize,
+    pub origin: DVec3,
+    /// Unit direction of travel.
+    pub dir: DVec3,
+    /// Flux relative to one emission: its mean over paths is [`EmissionPlan::total_flux`].
+    pub flux: Rgb,
+}
+
+/// How a partition's photons get their directions.
+#[derive(Clone, Copy, Debug)]
+enum Dirs {
+    /// Unmodified local source: cosine about the normal at the point.
+    Cosine,
+    /// Unmodified spotlight: uniform in the cone, weighted by the cosine over its mean.
+    Spot {
+        aim: DVec3,
+        cos_max: f64,
+        mean_cos: f64,
+    },
+    /// From `pdfs[index]`; distant sources' distributions are over directions towards the
+    /// source, so the photon travels the other way.
+    Pdf { index: usize, toward_source: bool },
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Part {
+    source: usize,
+    /// Index into the plan's emitting shapes.
+    shape: usize,
+    cell: Cell,
+    flux: Rgb,
+    dirs: Dirs,
+    /// Port partitions start just off the port on its emitting side.
+    push: DVec3,
+}
+
+/// Every emitting partition of a scene (see the module docs).
+pub struct EmissionPlan {
+    sources: Vec<LightSource>,
+    shapes: Vec<SourceShape>,
+    pdfs: Vec<DirectionPdf>,
+    parts: Vec<Part>,
+    /// Cumulative channel-mean flux of `parts`.
+    cdf: Vec<f64>,
+    total: Rgb,
+    weyl_start: u64,
+    offset: f64,
+    warnings: Vec<String>,
+}
+
+/// A distribution to build: one per modified local partition, per port partition and per
+/// cube face.
+struct PdfJob {
+    source: usize,
+    aperture: Aperture,
+    /// Outward normal of the emitting surface (the cosine is taken against it).
+    normal: DVec3,
+    point: DVec3,
+    /// Directions of the distribution point towards a distant source.
+    distant: bool,
+    /// A port primitive: directions it does not see the source along carry nothing.
+    port: Option<ObjIndex>,
+    seed: u64,
+}
+
+/// The scene cube: the bounding box's longest side, centred on it, with a small margin.
+fn scene_cube(world: &World) -> (DVec3, f64) {
+    let b = world.geometry.bounds();
+    if !(b.min.is_finite() && b.max.is_finite()) || b.min.cmpgt(b.max).any() {
+        return (DVec3::ZERO, 1.0);
+    }
+    let size = (b.max - b.min).max_element();
+    let size = (size * (1.0 + 1e-4)).max(1e-6);
+    ((b.min + b.max) * 0.5, size)
+}
+
+/// The six cube faces as polygons with outward normals.
+fn cube_faces(centre: DVec3, size: f64) -> Vec<SourceShape> {
+    let h = 0.5 * size;
+    let mut faces = Vec::with_capacity(6);
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let mut n = DVec3::ZERO;
+            n[axis] = sign;
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut ea = DVec3::ZERO;
+            ea[a] = h;
+            let mut eb = DVec3::ZERO;
+            eb[b] = h;
+            let c = centre + n * h;
+            let mut vs = [c - ea - eb, c + ea - eb, c + ea + eb, c - ea + eb];
+            if (vs[1] - vs[0]).cross(vs[2] - vs[0]).dot(n) < 0.0 {
+                vs.reverse();
+            }
+            let reals: Vec<f64> = vs.iter().flat_map(|v| v.to_array()).collect();
+            if let Ok(p) = Polygon::from_args(&reals, &mut Warnings::default()) {
+                faces.push(SourceShape::polygon(p));
+            }
+        }
+    }
+    faces
+}
+
+/// The modifier chain that patterns a source's emission, if any: the surface's modifier
+/// when it is not the material itself or the material has its own modifiers.
+fn pattern_start(world: &World, s: &LightSource) -> Option<MaterialRef> {
+    let prim = world.scene.get(s.prim);
+    let Modifier::Index(m) = prim.modifier else {
+        return None;
+    };
+    let material = world.scene.get(s.material);
+    let modified = m != s.material || matches!(material.modifier, Modifier::Index(_));
+    modified.then_some(MaterialRef::Scene { scene: 0, index: m })
+}
+
+impl EmissionPlan {
+    /// Plans the emission of `world`'s photon emitters ([`crate::source::photon_emitters`]),
+    /// distant ones through `ports` when there are any.
+    pub fn build(
+        world: &World,
+        ports: &[Port],
+        params: &EmissionParams,
+        seed: u64,
+    ) -> Result<EmissionPlan, EmissionError> {
+        let sources = crate::source::photon_emitters(world);
+        let (centre, cube) = scene_cube(world);
+        let size = params.partition * cube;
+        let starts: Vec<Option<MaterialRef>> =
+            sources.iter().map(|s| pattern_start(world, s)).collect();
+        let table = if starts.iter().any(Option::is_some) {
+            Some(
+                ModifierTable::compile_geometry(
+                    &world.scene,
+                    &world.geometry,
+                    &CompileOptions::default(),
+                )
+                .map_err(|e| EmissionError::Modifier(e.to_string()))?,
+            )
+        } else {
+            None
+        };
+        let mut shapes: Vec<SourceShape> = Vec::new();
+        let mut parts: Vec<Part> = Vec::new();
+        let mut jobs: Vec<PdfJob> = Vec::new();
+        // Parts whose flux comes from a distribution: (part, job), flux = integral * area.
+        let mut pending: Vec<(usize, usize)> = Vec::new();
+        let faces = cube_faces(centre, cube);
+        let mut face_shapes: Option<usize> = None;
+        for (si, s) in sources.iter().enumerate() {
+            let part_seed = mix64(seed ^ (si as u64).wrapping_mul(0x9E37_79B9));
+            match &s.shape {
+                SourceShape::Distant {
+                    direction,
+                    solid_angle,
+                    ..
+                } => {
+                    let aperture = Aperture {
+                        axis: *direction,
+                        cos_max: (1.0 - solid_angle / (2.0 * PI)).clamp(-1.0, 1.0),
+                    };
+                    if ports.is_empty() {
+                        let first = *face_shapes.get_or_insert_with(|| {
+                            let first = shapes.len();
+                            shapes.extend(faces.iter().cloned());
+                            first
+                        });
+                        for (f, face) in faces.iter().enumerate() {
+                            let SourceShape::Polygon {
+                                polygon, centroid, ..
+                            } = face
+                            else {
+                                continue;
+                            };
+                            let job = jobs.len();
+                            jobs.push(PdfJob {
+                                source: si,
+                                aperture,
+                                normal: polygon.normal,
+                                point: *centroid,
+                                distant: true,
+                                port: None,
+                                seed: mix64(part_seed ^ f as u64),
+                            });
+                            for cell in partition(face, size) {
+                                pending.push((parts.len(), job));
+                                parts.push(Part {
+                                    source: si,
+                                    shape: first + f,
+                                    cell,
+                                    flux: Rgb::BLACK,
+                                    dirs: Dirs::Pdf {
+                                        index: job,
+                                        toward_source: true,
+                                    },
+                                    push: DVec3::ZERO,
+                                });
+                            }
+                        }
+                    } else {
+                        for port in ports {
+                            let shape = shapes.len();
+                            shapes.push(port.shape.clone());
+                            for (k, cell) in partition(&port.shape, size).into_iter().enumerate() {
+                                let (point, _) = cell.centre(&port.shape);
+                                let job = jobs.len();
+                                jobs.push(PdfJob {
+                                    source: si,
+                                    aperture,
+                                    normal: -port.normal,
+                                    point,
+                                    distant: true,
+                                    port: Some(port.prim),
+                                    seed: mix64(part_seed ^ (shape as u64) << 32 ^ k as u64),
+                                });
+                                pending.push((parts.len(), job));
+                                parts.push(Part {
+                                    source: si,
+                                    shape,
+                                    cell,
+                                    flux: Rgb::BLACK,
+                                    dirs: Dirs::Pdf {
+                                        index: job,
+                                        toward_source: true,
+                                    },
+                                    push: port.normal,
+                                });
+                            }
+                        }
+                    }
+                }
+                shape => {
+                    let index = shapes.len();
+                    shapes.push(shape.clone());
+                    let spot = s.emitter.spot();
+                    for (k, cell) in partition(shape, size).into_iter().enumerate() {
+                        if starts[si].is_some() {
+                            let (point, normal) = cell.centre(shape);
+                            let aperture = match spot {
+                                Some(sp) => Aperture {
+                                    axis: sp.aim,
+                                    cos_max: 1.0 - sp.solid_angle / (2.0 * PI),
+                                },
+                                None => Aperture {
+                                    axis: normal,
+                                    cos_max: 0.0,
+                                },
+                            };
+                            let job = jobs.len();
+                            jobs.push(PdfJob {
+                                source: si,
+                                aperture,
+                                normal,
+                                point,
+                                distant: false,
+                                port: None,
+                                seed: mix64(part_seed ^ k as u64),
+                            });
+                            pending.push((parts.len(), job));
+                            parts.push(Part {
+                                source: si,
+                                shape: index,
+                                cell,
+                                flux: Rgb::BLACK,
+                                dirs: Dirs::Pdf {
+                                    index: job,
+                                    toward_source: false,
+                                },
+                                push: DVec3::ZERO,
+                            });
+                            continue;
+                        }
+                        let (flux, dirs) = match spot {
+                            None => (s.emitter.radiance * (PI * cell.area), Dirs::Cosine),
+                            Some(sp) => (
+                                s.emitter.radiance
+                                    * (cell.area * sp.solid_angle * s.spot_mean_cosine),
+                                Dirs::Spot {
+                                    aim: sp.aim,
+                                    cos_max: 1.0 - sp.solid_angle / (2.0 * PI),
+                                    mean_cos: s.spot_mean_cosine,
+                                },
+                            ),
+                        };
+                        parts.push(Part {
+                            source: si,
+                            shape: index,
+                            cell,
+                            flux,
+                            dirs,
+                            push: DVec3::ZERO,
+                        });
+                    }
+                }
+            }
+        }
+        let (pdfs, errors) = build_pdfs(world, &sources, &starts, table.as_ref(), &jobs, params);
+        for (p, j) in pending {
+            parts[p].flux = pdfs[j].integral() * parts[p].cell.area;
+        }
+        let mut warnings = Vec::new();
+        if let Some((n, first)) = errors {
+            warnings.push(format!(
+                "{n} light source pattern evaluation(s) failed and were skipped; the first: {first}"
+            ));
+        }
+        parts.retain(|p| p.flux.avg() > 0.0 && p.flux.avg().is_finite());
+        if parts.is_empty() {
+            let distant = sources.iter().any(LightSource::is_distant);
+            return Err(if !ports.is_empty() && distant {
+                EmissionError::NoPortFlux
+            } else {
+                EmissionError::NoFlux
+            });
+        }
+        let mut acc = 0.0;
+        let mut total = Rgb::BLACK;
+        let cdf = parts
+            .iter()
+            .map(|p| {
+                acc += p.flux.avg();
+                total += p.flux;
+                acc
+            })
+            .collect();
+        Ok(EmissionPlan {
+            sources,
+            shapes,
+            pdfs,
+            parts,
+            cdf,
+            total,
+            weyl_start: mix64(seed ^ 0x6570_6d69_7373_696f),
+            offset: cube * 1e-9,
+            warnings,
+        })
+    }
+
+    /// The emitters, indexed by [`Emitted::source`] (the world's sources first).
+    pub fn sources(&self) -> &[LightSource] {
+        &self.sources
+    }
+
+    /// Total flux of all partitions (watts per channel).
+    pub fn total_flux(&self) -> Rgb {
+        self.total
+    }
+
+    /// Number of emitting partitions (those with flux).
+    pub fn partitions(&self) -> usize {
+        self.parts.len()
+    }
+
+    /// Problems met while planning (failed pattern evaluations).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The partition path `index` emits from: stratified over the paths (module docs).
+    pub fn partition_of(&self, index: u64) -> usize {
+        let h = self
+            .weyl_start
+            .wrapping_add(index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let u = (h >> 11) as f64 / (1u64 << 53) as f64;
+        let x = u * self.cdf.last().copied().unwrap_or(0.0);
+        self.cdf
+            .partition_point(|&c| c <= x)
+            .min(self.parts.len() - 1)
+    }
+
+    /// The first ray of path `index`, its remaining random numbers from `rng`.
+    pub fn emit(&self, index: u64, rng: &mut SampleRng) -> Emitted {
+        let part = &self.parts[self.partition_of(index)];
+        let shape = &self.shapes[part.shape];
+        let (point, normal) = part.cell.point(shape, rng.gen(), rng.gen());
+        let mean = self.total.avg();
+        let (dir, flux) = match part.dirs {
+            Dirs::Cosine => (
+                crate::sampling::cosine_hemisphere(normal, rng.gen(), rng.gen()),
+                part.flux.normalized_to_avg() * mean,
+            ),
+            Dirs::Spot {
+                aim,
+                cos_max,
+                mean_cos,
+            } => {
+                let dir = cone_direction(aim, cos_max, rng.gen(), rng.gen());
+                let w = if mean_cos > 0.0 {
+                    dir.dot(normal).max(0.0) / mean_cos
+                } else {
+                    0.0
+                };
+                (dir, part.flux.normalized_to_avg() * (mean * w))
+            }
+            Dirs::Pdf {
+                index,
+                toward_source,
+            } => match self.pdfs[index].sample([rng.gen(), rng.gen(), rng.gen()]) {
+                Some((d, value)) => (
+                    if toward_source { -d } else { d },
+                    value.normalized_to_avg() * mean,
+                ),
+                None => (normal, Rgb::BLACK),
+            },
+        };
+        Emitted {
+            source: part.source,
+            origin: point + part.push * self.offset,
+            dir,
+            flux,
+        }
+    }
+}
+
+/// First failure count and message of the pattern evaluations, if any failed.
+type EvalErrors = Option<(u64, String)>;
+
+/// Builds the distributions in parallel, one evaluator per worker.
+fn build_pdfs(
+    world: &World,
+    sources: &[LightSource],
+    starts: &[Option<MaterialRef>],
+    table: Option<&ModifierTable>,
+    jobs: &[PdfJob],
+    params: &EmissionParams,
+) -> (Vec<DirectionPdf>, EvalErrors) {
+    let results: Vec<(DirectionPdf, u64, Option<String>)> = jobs
+        .par_iter()
+        .map_init(
+            || table.map(ModifierTable::evaluator),
+            |ev, job| {
+                let before = ev.as_ref().map_or(0, |e| e.errors().0);
+                let pdf = build_one(world, &sources[job.source], starts[job.source], table, ev, job, params);
+                let (after, first) = ev
+                    .as_ref()
+                    .map_or((0, None), |e| (e.errors().0, e.errors().1.map(str::to_string)));
+                (pdf, after - before, first)
+            },
+        )
+        .collect();
+    let mut errors: EvalErrors = None;
+    let mut pdfs = Vec::with_capacity(results.len());
+    for (pdf, n, first) in results {
+        if n > 0 {
+            let e = errors.get_or_insert((0, first.unwrap_or_default()));
+            e.0 += n;
+        }
+        pdfs.push(pdf);
+    }
+    (pdfs, errors)
+}
+
+fn build_one(
+    world: &World,
+    source: &LightSource,
+    start: Option<MaterialRef>,
+    table: Option<&ModifierTable>,
+    ev: &mut Option<ModifierEval<'_>>,
+    job: &PdfJob,
+    params: &EmissionParams,
+) -> DirectionPdf {
+    let mut rng = crate::sampling::stream(job.seed, super::trace::PHOTON_DOMAIN ^ 0x7064_66, 0);
+    let radiance = source.emitter.radiance;
+    let geometry = &world.geometry;
+    let eps = (job.point.abs().max_element() + 1.0) * 1e-9;
+    DirectionPdf::build(
+        job.aperture,
+        params.pdf_samples,
+        || (rng.gen(), rng.gen()),
+        |d| {
+            // The direction of travel of light leaving the surface.
+            let out = if job.distant { -d } else { d };
+            let cos = if job.distant {
+                d.dot(job.normal)
+            } else {
+                out.dot(job.normal)
+            };
+            if cos <= 0.0 {
+                return Rgb::BLACK;
+            }
+            if let Some(prim) = job.port {
+                let ray = Ray::new(job.point + d * eps, d);
+                let blocked = geometry.intersect_filtered(&ray, f64::INFINITY, &|h| {
+                    !(h.scene == 0 && h.mesh.is_none() && h.chain.as_slice() == [prim])
+                });
+                if blocked.is_some() {
+                    return Rgb::BLACK;
+                }
+            }
+            let pattern = match (start, table, ev.as_mut()) {
+                (Some(start), Some(table), Some(ev)) => {
+                    // A ray arriving at the source: towards it, as the renderer sees it.
+                    let toward = if job.distant { d } else { -d };
+                    let vars = crate::func::ray::RayVars {
+                        dir: toward,
+                        normal: job.normal,
+                        point: job.point,
+                        rdot: cos,
+                        ..Default::default()
+                    };
+                    let mut p = Rgb::BLACK;
+                    for b in table.resolve(start, &vars, None, ev) {
+                        if b.material.is_some() {
+                            p += b.pattern * b.weight;
+                        }
+                    }
+                    p
+                }
+                _ => Rgb::WHITE,
+            };
+            radiance * pattern * cos
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,162 @@
+//! The emission plan: partitions, stratification, patterned sources and skies, port
+//! occlusion.
+
+use super::{EmissionParams, EmissionPlan};
+use crate::photon::port::{self, PortSide, PortSpec};
+use crate::scene::{load_str, LoadOptions};
+use crate::world::World;
+use glam::DVec3;
+use std::f64::consts::PI;
+
+fn world(text: &str) -> World {
+    World::from_scene(load_str(text, "test", &LoadOptions::default()).expect("parses"))
+        .expect("builds")
+}
+
+fn params(ds: f64, dp: f64) -> EmissionParams {
+    EmissionParams {
+        partition: ds,
+        pdf_samples: dp,
+    }
+}
+
+/// A unit floor at z = 0 (so the scene cube is about 1 m) and `extra`.
+fn with_floor(extra: &str) -> World {
+    world(
+        &("void plastic grey 0 0 5 .5 .5 .5 0 0\n\
+           grey polygon floor 0 0 12 0 0 0 1 0 0 1 1 0 0 1 0\n"
+            .to_string()
+            + extra),
+    )
+}
+
+#[test]
+fn big_lights_emit_evenly_from_their_partitions() {
+    // A 1 x 1 m downward light just under z = 1: -ds 0.25 cuts it into 4 x 4 cells.
+    let w = with_floor(
+        "void light l 0 0 3 1 1 1\nl polygon lamp 0 0 12 0 0 1 0 1 1 1 1 1 1 0 1\n",
+    );
+    let plan = EmissionPlan::build(&w, &[], &params(0.25, 1000.0), 7).unwrap();
+    assert_eq!(plan.partitions(), 16);
+    // Flux pi L A (exact for a flat unmodified light).
+    assert!((plan.total_flux().avg() - PI).abs() < 1e-9);
+    let n = 1600u64;
+    let mut counts = [0u32; 16];
+    for i in 0..n {
+        let mut rng = crate::sampling::stream(1, 2, i);
+        let e = plan.emit(i, &mut rng);
+        assert!(e.dir.z < 0.0 && (e.origin.z - 1.0).abs() < 1e-9);
+        assert!((e.flux.avg() - PI).abs() < 1e-9, "equal flux photons");
+        let (cx, cy) = ((e.origin.x * 4.0) as usize, (e.origin.y * 4.0) as usize);
+        counts[cx.min(3) * 4 + cy.min(3)] += 1;
+    }
+    // Stratified: every cell gets 100 photons to within the Weyl sequence's discrepancy
+    // (a few); independent picks would scatter by sqrt(100 * 15/16) = 9.7 per cell, so
+    // all 16 within 3 of 100 would happen by chance with probability below 1e-10.
+    for c in counts {
+        assert!((97..=103).contains(&c), "{counts:?}");
+    }
+}
+
+#[test]
+fn a_brightfunc_lobe_shapes_emission() {
+    // Radiance times Dz^4 (Dz: the direction towards the downward light, the cosine):
+    // flux pi L A / 3 from the integral of cos^5, photon cosines with mean 6/7.
+    let w = with_floor(
+        "void brightfunc lobe 2 Dz*Dz*Dz*Dz . 0 0\nlobe light l 0 0 3 2 2 2\n\
+         l polygon lamp 0 0 12 0 0 1 0 1 1 1 1 1 1 0 1\n",
+    );
+    let plan = EmissionPlan::build(&w, &[], &params(0.5, 1000.0), 3).unwrap();
+    assert_eq!(plan.partitions(), 4);
+    let want = 2.0 * PI / 3.0;
+    // Jittered 45 x 140 cells per partition: the integral is within 0.5 %.
+    let got = plan.total_flux().avg();
+    assert!((got / want - 1.0).abs() < 0.005, "{got} vs {want}");
+    let n = 20_000;
+    let mut sum = 0.0;
+    for i in 0..n {
+        let mut rng = crate::sampling::stream(5, 0, i);
+        let e = plan.emit(i, &mut rng);
+        sum += -e.dir.z;
+    }
+    // The cosine's standard deviation under cos^5 is 0.124: 4 sigma / sqrt(n) = 0.0035,
+    // plus the distribution's cell size.
+    let mean = sum / n as f64;
+    assert!((mean - 6.0 / 7.0).abs() < 0.006, "{mean}");
+}
+
+#[test]
+fn a_half_bright_sky_emits_from_the_cube_in_proportion() {
+    // Radiance 2 towards +x, 0.5 towards -x over the upper hemisphere.
+    let w = with_floor(
+        "void brightfunc half 2 if(Dx,2,.5) . 0 0\nhalf glow skyglow 0 0 4 1 1 1 0\n\
+         skyglow source sky 0 0 4 0 0 1 180\n",
+    );
+    assert!(w.sources.is_empty(), "a sky is no direct source");
+    let plan = EmissionPlan::build(&w, &[], &params(0.1, 500.0), 1).unwrap();
+    let n = 20_000;
+    let mut bright = 0;
+    for i in 0..n {
+        let mut rng = crate::sampling::stream(2, 0, i);
+        let e = plan.emit(i, &mut rng);
+        assert!(e.dir.z <= 1e-12, "sky photons travel down");
+        if e.dir.x < 0.0 {
+            bright += 1;
+        }
+    }
+    // By the cube's symmetry in x, 2 / 2.5 of the photons come from the bright half;
+    // binomial sd 0.0028, 4 sigma 0.011.
+    let f = bright as f64 / n as f64;
+    assert!((f - 0.8).abs() < 0.011, "{f}");
+}
+
+#[test]
+fn ports_emit_nothing_where_they_do_not_see_the_source() {
+    // Sun overhead; a 1 x 1 skylight port at z = 1 emitting down; an opaque overhang at
+    // z = 1.5 over its x < 0.5 half.
+    let w = with_floor(
+        "void light sunlight 0 0 3 1e4 1e4 1e4\nsunlight source sun 0 0 4 0 0 1 0.5\n\
+         void glass pane 0 0 3 .9 .9 .9\n\
+         pane polygon port 0 0 12 0 0 1 1 0 1 1 1 1 0 1 1\n\
+         grey polygon overhang 0 0 12 -0.1 -0.1 1.5 0.5 -0.1 1.5 0.5 1.1 1.5 -0.1 1.1 1.5\n",
+    );
+    let ports = port::collect(
+        &w,
+        &[PortSpec {
+            modifier: "pane".into(),
+            side: PortSide::Back,
+        }],
+    )
+    .unwrap();
+    // The scene cube is 1.5 m: -ds 0.05 gives 0.075 m cells, 14 per side, none straddling
+    // x = 0.5 by more than a cell.
+    let plan = EmissionPlan::build(&w, &ports, &params(0.05, 1000.0), 1).unwrap();
+    let omega = 2.0 * PI * (1.0 - 0.25f64.to_radians().cos());
+    let open = 1e4 * omega * 0.5;
+    let got = plan.total_flux().avg();
+    // Half the port sees the sun, to within one column of cells (1/14).
+    assert!((got / open - 1.0).abs() < 1.0 / 14.0, "{got} vs {open}");
+    for i in 0..2000 {
+        let mut rng = crate::sampling::stream(4, 0, i);
+        let e = plan.emit(i, &mut rng);
+        assert!(e.origin.x > 0.5 - 0.075, "{:?}", e.origin);
+        assert!(e.dir.z < 0.0);
+    }
+    // Without the overhang the whole port emits.
+    let clear = with_floor(
+        "void light sunlight 0 0 3 1e4 1e4 1e4\nsunlight source sun 0 0 4 0 0 1 0.5\n\
+         void glass pane 0 0 3 .9 .9 .9\npane polygon port 0 0 12 0 0 1 1 0 1 1 1 1 0 1 1\n",
+    );
+    let ports = port::collect(
+        &clear,
+        &[PortSpec {
+            modifier: "pane".into(),
+            side: PortSide::Back,
+        }],
+    )
+    .unwrap();
+    let plan = EmissionPlan::build(&clear, &ports, &params(0.05, 1000.0), 1).unwrap();
+    let all = plan.total_flux().avg();
+    assert!((all / (2.0 * open) - 1.0).abs() < 1e-3, "{all}");
+    let _ = DVec3::ZERO;
+}
