@@ -13,6 +13,7 @@ use crate::material::{ClipAction, ClipSet, Material, Medium, PhotonOutcome, Rgb,
 use crate::sampling::{stream, SampleRng};
 use crate::world::{is_clipped, shading_frame, World};
 use glam::DVec3;
+use rand::Rng;
 
 /// The sampling domain of photon paths (see [`crate::sampling::stream`]).
 pub const PHOTON_DOMAIN: u64 = 0x7068_6f74;
