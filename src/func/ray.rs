@@ -104,64 +104,23 @@ impl FuncTransform {
     };
 
     /// From xform-style arguments of a modifier (`-t x y z`, `-rx|-ry|-rz deg`, `-s f`,
-    /// `-mx|-my|-mz`), applied in the order given; the result maps world to local.
+    /// `-mx|-my|-mz`, `-i n` repeats), read by the one transform parser of
+    /// [`crate::transform`]; the result maps world to local.
     pub fn from_xform_args<S: AsRef<str>>(args: &[S]) -> Result<FuncTransform, TransformError> {
-        let mut fwd = DAffine3::IDENTITY;
-        let mut scale = 1.0f64;
-        let mut i = 0;
-        let bad = |w: &str, m: &str| TransformError {
-            word: w.to_string(),
-            message: m.to_string(),
-        };
-        let real = |i: usize, opt: &str| -> Result<f64, TransformError> {
-            let w = args
-                .get(i)
-                .map(|s| s.as_ref())
-                .ok_or_else(|| bad(opt, "missing value"))?;
-            w.parse::<f64>().map_err(|_| bad(w, "number expected"))
-        };
-        while i < args.len() {
-            let opt = args[i].as_ref();
-            let step = match opt {
-                "-t" => {
-                    let v = DVec3::new(real(i + 1, opt)?, real(i + 2, opt)?, real(i + 3, opt)?);
-                    i += 4;
-                    DAffine3::from_translation(v)
+        use crate::transform::{Transform, TransformError as StepError};
+        let xf = Transform::from_args(args).map_err(|e| TransformError {
+            word: match &e {
+                StepError::MissingValue { option, .. } | StepError::BadNumber { option, .. } => {
+                    option.clone()
                 }
-                "-rx" | "-ry" | "-rz" => {
-                    let a = real(i + 1, opt)?.to_radians();
-                    i += 2;
-                    match opt {
-                        "-rx" => DAffine3::from_rotation_x(a),
-                        "-ry" => DAffine3::from_rotation_y(a),
-                        _ => DAffine3::from_rotation_z(a),
-                    }
-                }
-                "-s" => {
-                    let s = real(i + 1, opt)?;
-                    if s == 0.0 {
-                        return Err(bad(opt, "zero scale"));
-                    }
-                    i += 2;
-                    scale *= s;
-                    DAffine3::from_scale(DVec3::splat(s))
-                }
-                "-mx" | "-my" | "-mz" => {
-                    i += 1;
-                    scale = -scale;
-                    DAffine3::from_scale(match opt {
-                        "-mx" => DVec3::new(-1.0, 1.0, 1.0),
-                        "-my" => DVec3::new(1.0, -1.0, 1.0),
-                        _ => DVec3::new(1.0, 1.0, -1.0),
-                    })
-                }
-                _ => return Err(bad(opt, "expected -t, -rx, -ry, -rz, -s, -mx, -my or -mz")),
-            };
-            fwd = step * fwd;
-        }
+                StepError::ZeroScale => "-s".to_string(),
+                StepError::UnknownOption(w) => w.clone(),
+            },
+            message: e.to_string(),
+        })?;
         Ok(FuncTransform {
-            to_local: fwd.inverse(),
-            scale: 1.0 / scale.abs(),
+            to_local: DAffine3::from_mat4(xf.inverse),
+            scale: 1.0 / xf.scale,
         })
     }
 

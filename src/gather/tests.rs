@@ -157,7 +157,9 @@ fn caustic_maps_count_only_caustic_photons() {
     // The same photons (to the position quantisation of their blocks).
     let a = g.irradiance(q, [0.0, 0.0, 1.0]).unwrap()[0];
     let b = h.irradiance(q, [0.0, 0.0, 1.0]).unwrap()[0];
-    assert!(a > 0.0 && (a / b - 1.0).abs() < 1e-6, "{a} {b}");
+    // Positions are quantised relative to each block's bounds, so the two maps differ by
+    // that (about 3e-8 of a block; 1e-5 covers the radius² change with margin).
+    assert!(a > 0.0 && (a / b - 1.0).abs() < 1e-5, "{a} {b}");
 }
 
 #[test]

@@ -103,9 +103,13 @@ impl Tracer {
         let mut hits = 0usize;
         let mut next = 0;
         while next < n {
-            // Stop when the next `window` candidates could not change the value by -dt.
+            // Stop when the next `window` candidates could not change the value by -dt, but
+            // test at least one: the untested ones are scaled by the tested ones' hit rate,
+            // and with none tested RADIANCE's fixed guess of 1/2 halves the direct light of
+            // every low-weight ray (ambient samples), which a furnace test shows as a 30 %
+            // deficit at -ab 2.
             let ahead = tail[next] - tail[(next + window).min(n)];
-            if ahead < threshold * running {
+            if next > 0 && ahead < threshold * running {
                 break;
             }
             let c = &cands[next];
@@ -124,11 +128,7 @@ impl Tracer {
         if next < n {
             // Untested: scaled by the hit rate of the tested ones (RADIANCE also weighs in
             // each source's history, which would make results depend on ray order).
-            let rate = if next > 0 {
-                hits as f64 / next as f64
-            } else {
-                0.5
-            };
+            let rate = hits as f64 / next as f64;
             for c in &cands[next..] {
                 out += c.value * rate;
             }
