@@ -186,18 +186,18 @@ impl<'a> Search<'a> {
             return None;
         }
         let scale = (k - 1) as f64 / (k - 2) as f64;
-        let mut rel_var = [0.0; 3];
-        for c in 0..3 {
-            if sums.flux[c] > 0.0 {
-                let v = scale * sums.flux2[c] / (sums.flux[c] * sums.flux[c]);
-                // A larger disc holds every photon of a smaller one, so its estimate is no
-                // noisier; keeping the model monotone keeps Var(avg - E_mid) >= 0.
-                rel_var[c] = match &self.lo {
-                    Some(lo) if lo.rel_var[c] > 0.0 => v.min(lo.rel_var[c]),
-                    _ => v,
-                };
+        let rel_var = std::array::from_fn(|c| {
+            if sums.flux[c] <= 0.0 {
+                return 0.0;
             }
-        }
+            let v = scale * sums.flux2[c] / (sums.flux[c] * sums.flux[c]);
+            // A larger disc holds every photon of a smaller one, so its estimate is no
+            // noisier; keeping the model monotone keeps Var(avg - E_mid) >= 0.
+            match &self.lo {
+                Some(lo) if lo.rel_var[c] > 0.0 => v.min(lo.rel_var[c]),
+                _ => v,
+            }
+        });
         Some(Candidate {
             sums,
             irradiance: sums.flux.map(|f| f / area),
@@ -647,8 +647,8 @@ mod tests {
             s.advance_to(k);
             let c = s.candidate().expect("estimate");
             let d = disc_irradiance(&found[..k]);
-            for ch in 0..3 {
-                assert!((c.irradiance[ch] - d[ch]).abs() <= 1e-12 * d[ch].abs());
+            for (a, b) in c.irradiance.iter().zip(d) {
+                assert!((a - b).abs() <= 1e-12 * b.abs());
             }
         }
     }
