@@ -3,18 +3,21 @@
 //! its nearest photons facing the same way, so the renderer's final gather looks up one
 //! photon instead of gathering many.
 //!
-//! * `-app file n bw`: the disc estimate over `bw` photons ([`crate::gather::density::disc_irradiance`]: the flux of
-//!   the `bw - 1` inner photons over the disc reaching the farthest, unbiased for a uniform
-//!   density; RADIANCE sums all `bw` and is high by `bw / (bw - 1)`).
-//! * `-appb file n min max`: bias compensation ([`compensate`]) between `min` and `max`
-//!   photons; the run reports the section 5.3 statistics (photons per estimate, error).
+//! Bandwidths count photons as the renderer's gathers do ([`crate::gather`]): bandwidth
+//! `bw` gathers `bw + 1` photons and divides the flux of the `bw` inner ones by the disc
+//! reaching the last ([`crate::gather::density::disc_irradiance`], unbiased for a uniform
+//! density; RADIANCE sums all it gathers and is high by `bw / (bw - 1)`).
+//!
+//! * `-app file n bw`: that estimate at bandwidth `bw`.
+//! * `-appb file n min max`: bias compensation ([`compensate`]) between `min` and `max`;
+//!   the run reports the section 5.3 statistics (photons per estimate, error).
 //! * `-appt thresh`: the manual's irradiance threshold (2.2.3), the lowest irradiance the
-//!   map needs to show. It bounds the search radius: with `k` photons of mean flux `phi`
+//!   map needs to show. It bounds the search radius: with `bw` photons of mean flux `phi`
 //!   (the global map's mean over the channels), an estimate reaching beyond
-//!   `r_max^2 = k phi / (pi thresh)` would be below `thresh`, so no photon beyond `r_max` is
-//!   searched. Gathers that find fewer than `k` photons there ("short" gathers) use the
-//!   photons found (noisier, as the manual warns); a photon with fewer than two neighbours
-//!   in reach keeps zero irradiance (the omission of light below the threshold the manual
+//!   `r_max^2 = bw phi / (pi thresh)` would be below `thresh`, so no photon beyond `r_max`
+//!   is searched. Gathers that find fewer photons there ("short" gathers) use the photons
+//!   found (noisier, as the manual warns); a photon with fewer than two in reach (itself
+//!   included) keeps zero irradiance (the omission of light below the threshold the manual
 //!   describes). RADIANCE 6.1 no longer has the option (its `mkpmap` rejects it), so this is
 //!   the manual's description, not a port.
 //!
@@ -49,9 +52,11 @@ pub fn build(
         },
     )?;
     let builder = MapBuilder::new(dest, MapKind::PrecomputedGlobal, opts.clone())?;
-    let k = spec.bandwidth.max(2);
-    let min = spec.min_bandwidth.map_or(k, |m| m.clamp(1, k));
-    let reach2 = search_reach2(spec, k, map.header().average_flux_grey());
+    // Photons gathered: the bandwidth's inner photons plus the one fixing the disc.
+    let bandwidth = spec.bandwidth.max(1);
+    let k = bandwidth + 1;
+    let min = spec.min_bandwidth.map_or(k, |m| m.clamp(1, bandwidth) + 1);
+    let reach2 = search_reach2(spec, bandwidth, map.header().average_flux_grey());
     let fraction = spec.fraction.clamp(0.0, 1.0);
     let first_error = Mutex::new(None);
     let blocks = map.block_count();
@@ -138,18 +143,21 @@ pub fn build(
     }
     if tally.short > 0 {
         log(&format!(
-            "{} of {stored} precomputed photons found fewer than {k} photons within the -appt reach",
+            "{} of {stored} precomputed photons had short gathers (fewer than {bandwidth}+1 photons within the -appt reach)",
             tally.short
         ));
     }
     Ok(stored)
 }
 
-/// The squared search radius `-appt` allows (infinite without a threshold): `k` photons of
-/// mean flux `mean_flux` spread over a larger disc would give less than the threshold.
-pub fn search_reach2(spec: &PrecomputeSpec, k: usize, mean_flux: f64) -> f64 {
+/// The squared search radius `-appt` allows (infinite without a threshold): `bandwidth`
+/// photons of mean flux `mean_flux` spread over a larger disc would give less than the
+/// threshold.
+pub fn search_reach2(spec: &PrecomputeSpec, bandwidth: usize, mean_flux: f64) -> f64 {
     match spec.threshold {
-        Some(t) if t > 0.0 && mean_flux > 0.0 => k as f64 * mean_flux / (std::f64::consts::PI * t),
+        Some(t) if t > 0.0 && mean_flux > 0.0 => {
+            bandwidth as f64 * mean_flux / (std::f64::consts::PI * t)
+        }
         _ => f64::INFINITY,
     }
 }
@@ -321,7 +329,7 @@ mod tests {
         assert!((a - b).abs() <= 1e-6 * a, "bright side {a} vs {b}");
         let (dark, _) = mean_in(&bounded, 0.3..0.85);
         assert!((dark / 0.1 - 1.0).abs() < 0.15, "dark side {dark}");
-        assert!(log.iter().any(|l| l.contains("fewer than 100")), "{log:?}");
+        assert!(log.iter().any(|l| l.contains("short gathers")), "{log:?}");
 
         // Reach 1.8e-4: a bright-side photon has another within it with probability 1e-3.
         let (none, _) = precompute(dir.path(), &global, &spec(100, None, Some(1e5)));

@@ -43,7 +43,7 @@ fn appb_reports_bias_statistics_and_appt_short_gathers() {
     assert!(out.status.success(), "{log}");
     let map = PhotonMap::open(dir.path().join("p.gpm"), CacheOptions { budget_bytes: 0 }).unwrap();
     assert_eq!(map.header().kind, MapKind::PrecomputedGlobal);
-    assert!(map.len() > 0);
+    assert!(!map.is_empty());
     // Bandwidths within 10..100 (a short gather may use fewer), then the error figures.
     let line = log
         .lines()
