@@ -26,7 +26,7 @@
 
 use super::distribute::DistribError;
 use super::PrecomputeSpec;
-use crate::gather::bias::{compensate, BiasStats};
+use crate::gather::bias::{compensate, BiasEstimate, BiasStats};
 use crate::sampling::mix64;
 use radphoton_storage::{BuildOptions, CacheOptions, MapBuilder, MapKind, Neighbours, PhotonMap};
 use rayon::prelude::*;
@@ -107,7 +107,11 @@ pub fn build(
                         }
                         let e = compensate(found.as_slice(), min, k);
                         if min < k {
-                            t.bias.add(&e);
+                            // Reported as bandwidths (inner photons), as the renderer does.
+                            t.bias.add(&BiasEstimate {
+                                photons: e.photons.saturating_sub(1),
+                                ..e
+                            });
                         }
                         e.irradiance
                     };
