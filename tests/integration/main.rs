@@ -6,6 +6,7 @@ mod gendaylit;
 mod mesh_tools;
 mod mkpmap;
 mod oconv;
+mod pmapbench;
 mod picture_tools;
 mod rcalc;
 mod render_core;

@@ -1,6 +1,7 @@
 //! Shared plumbing of the radphoton command-line programs: RADIANCE-style option parsing
 //! ([`options`]) and the one error-reporting path every tool goes through ([`report`]).
 
+pub mod bench;
 pub mod genscene;
 pub mod options;
 pub mod perez;

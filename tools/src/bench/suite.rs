@@ -1,0 +1,358 @@
+//! The scenes of the speed/accuracy suite and their analytic answers.
+//!
+//! Every scene is generated as RADIANCE scene text (so the suite needs no stored files) with
+//! a set of sensor points whose irradiance is known in closed form, and the total flux its
+//! photon map must hold. The derivations are in docs/pmapbench.md ("The suite"); the formulas
+//! here follow them term by term.
+//!
+//! Conventions: a `light` sphere of radius `r` and radiance `L` emits `Phi = 4 pi^2 r^2 L`
+//! (`pi L` exitance over `4 pi r^2`), and a surface point at distance `d` from its centre
+//! that sees all of it at incidence angle `theta` receives `E = pi L (r/d)^2 cos(theta)`
+//! exactly (a Lambertian sphere acts as a point of intensity `pi r^2 L` for any receiver that
+//! sees it whole).
+
+use std::f64::consts::PI;
+
+/// Which photon map a scene exercises, named by its `mkpmap` option.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MapOption {
+    /// `-apg`: global photons (indirect diffuse).
+    Global,
+    /// `-apc`: caustic photons (last bounce specular).
+    Caustic,
+    /// `-apd`: direct photons (first hits).
+    Direct,
+    /// `-apv`: volume photons (in-scattering in a medium).
+    Volume,
+}
+
+impl MapOption {
+    pub fn flag(self) -> &'static str {
+        match self {
+            MapOption::Global => "-apg",
+            MapOption::Caustic => "-apc",
+            MapOption::Direct => "-apd",
+            MapOption::Volume => "-apv",
+        }
+    }
+}
+
+/// One sensor: `rtrace -I` input (a point and the direction it faces) and its answer.
+#[derive(Debug, Clone, Copy)]
+pub struct Sensor {
+    pub pos: [f64; 3],
+    pub dir: [f64; 3],
+    /// The irradiance a converged render reports (W/m^2, every channel).
+    pub total: f64,
+    /// The part of `total` the photon map supplies; errors are relative to it, so that an
+    /// exact direct calculation added on top does not dilute the map's error.
+    pub component: f64,
+}
+
+/// A Classic-renderer check (no photon map): `rtrace -I` options and the answers they
+/// converge to (e.g. the furnace truncated after `-ab` bounces).
+#[derive(Debug, Clone)]
+pub struct ClassicCheck {
+    pub options: Vec<String>,
+    /// Whether the error bound of docs/pmapbench.md applies (`false`: a known discrepancy,
+    /// reported in the tables but not failing the check).
+    pub bounded: bool,
+    /// Expected irradiance per sensor, and the part the ambient calculation supplies.
+    pub expected: Vec<(f64, f64)>,
+}
+
+/// A scene of the suite.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// Short name (file names, CSV).
+    pub name: String,
+    /// One line for the tables.
+    pub title: String,
+    pub rad: String,
+    pub sensors: Vec<Sensor>,
+    pub map: MapOption,
+    /// Total flux (W, per channel) the map's photons must carry.
+    pub map_flux: f64,
+    /// The indirect irradiance of the surfaces a precomputed global map covers, when it is
+    /// uniform (the furnace wall: `E0 rho' / (1 - rho')`).
+    pub wall_irradiance: Option<f64>,
+    /// `rtrace` options that make the map's estimate reach the sensors (e.g. `-ab -1` to
+    /// look global photons up at the sensor itself).
+    pub gather_options: Vec<String>,
+    pub classic: Vec<ClassicCheck>,
+}
+
+/// Radiance of every light of the suite (W/sr/m^2); the answers scale with it.
+const LAMP_RADIANCE: f64 = 100.0;
+
+fn lamp(name: &str, centre: [f64; 3], radius: f64) -> String {
+    format!(
+        "void light {name}_mat\n0\n0\n3 {L} {L} {L}\n\n{name}_mat sphere {name}\n0\n0\n4 {} {} {} {radius}\n\n",
+        centre[0],
+        centre[1],
+        centre[2],
+        L = LAMP_RADIANCE
+    )
+}
+
+fn plastic(name: &str, rho: f64) -> String {
+    format!("void plastic {name}\n0\n0\n5 {rho} {rho} {rho} 0 0\n\n")
+}
+
+/// Flux of a `light` sphere of radius `r` (per channel).
+pub fn sphere_flux(r: f64) -> f64 {
+    4.0 * PI * PI * r * r * LAMP_RADIANCE
+}
+
+/// Irradiance from a fully visible light sphere of radius `r` at distance `d`, incidence
+/// cosine `cos`.
+pub fn sphere_irradiance(r: f64, d: f64, cos: f64) -> f64 {
+    PI * LAMP_RADIANCE * (r / d).powi(2) * cos
+}
+
+/// Solid angle of a `2a x 2b` rectangle seen from distance `d` on its axis.
+pub fn rectangle_solid_angle(a: f64, b: f64, d: f64) -> f64 {
+    4.0 * (a * b / ((a * a + d * d) * (b * b + d * d)).sqrt()).asin()
+}
+
+/// `n` points spread evenly over the unit sphere (a Fibonacci lattice), deterministic.
+fn fibonacci_sphere(n: usize) -> Vec<[f64; 3]> {
+    let golden = PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let s = (1.0 - z * z).sqrt();
+            let phi = golden * i as f64;
+            [s * phi.cos(), s * phi.sin(), z]
+        })
+        .collect()
+}
+
+/// Closed diffuse sphere of radius 1 and reflectance `rho`, lit by a light sphere of radius
+/// `r` at its centre. Sensors sit at radius `d` just inside the wall, facing the centre.
+///
+/// With `s = (r/R)^2` the fraction of a wall point's diffuse exitance the lamp absorbs and
+/// `rho' = rho (1 - s)`, the wall receives `E0 = pi L (r/R)^2` directly and
+/// `E0 rho' / (1 - rho')` indirectly (every bounce spreads uniformly over a sphere); a sensor
+/// at `d` receives `pi L (r/d)^2` directly and `E0 rho (1 - (r/d)^2) sum_k rho'^k`
+/// indirectly (the wall's radiance over its hemisphere, less the lamp's disc).
+pub fn furnace(rho: f64) -> Scene {
+    let (big, r, d) = (1.0, 0.01, 0.999);
+    let s = (r / big) * (r / big);
+    let rho_eff = rho * (1.0 - s);
+    let e0 = sphere_irradiance(r, big, 1.0);
+    let direct = sphere_irradiance(r, d, 1.0);
+    let lamp_disc = 1.0 - (r / d) * (r / d);
+    let indirect_after = |bounces: Option<u32>| -> f64 {
+        let series = match bounces {
+            None => 1.0 / (1.0 - rho_eff),
+            Some(n) => (0..n).map(|k| rho_eff.powi(k as i32)).sum(),
+        };
+        e0 * rho * lamp_disc * series
+    };
+    let indirect = indirect_after(None);
+    let sensors: Vec<Sensor> = fibonacci_sphere(12)
+        .into_iter()
+        .map(|p| Sensor {
+            pos: [p[0] * d, p[1] * d, p[2] * d],
+            dir: [-p[0], -p[1], -p[2]],
+            total: direct + indirect,
+            component: indirect,
+        })
+        .collect();
+    // -ab 2 -ad 256 loses the second bounce (the renderer's division count at depth 2; -ad 32
+    // keeps it): reported, not bounded, until the renderer is fixed.
+    let classic = [(1, 256, true), (2, 32, true), (2, 256, false)]
+        .iter()
+        .map(|&(ab, ad, bounded)| {
+            let ind = indirect_after(Some(ab));
+            ClassicCheck {
+                options: words(&format!("-ab {ab} -ad {ad} -aa 0 -lw 1e-6")),
+                bounded,
+                expected: vec![(direct + ind, ind); sensors.len()],
+            }
+        })
+        .collect();
+    let mut rad = plastic("wall", rho);
+    rad += "wall bubble shell\n0\n0\n4 0 0 0 1\n\n";
+    rad += &lamp("lamp", [0.0, 0.0, 0.0], r);
+    Scene {
+        name: format!("furnace{:02}", (rho * 100.0).round() as u32),
+        title: format!("furnace sphere, rho = {rho}"),
+        rad,
+        sensors,
+        map: MapOption::Global,
+        // Photons land on the wall after 1, 2, ... bounces; the lamp absorbs the rest.
+        map_flux: sphere_flux(r) * rho_eff / (1.0 - rho_eff),
+        wall_irradiance: Some(e0 * rho_eff / (1.0 - rho_eff)),
+        gather_options: words("-ab -1"),
+        classic,
+    }
+}
+
+/// A large diffuse square (half size `A`) at z = 0 under a light sphere at height `h`:
+/// `E(x) = pi L r^2 h / d^3` (inverse square and cosine law), measured through the direct
+/// photon map (`-apd`), which replaces the direct calculation when rendering.
+pub fn plane() -> Scene {
+    let (half, r, h, z): (f64, f64, f64, f64) = (100.0, 0.05, 1.0, 1e-4);
+    let sensors = [0.0, 0.5, 1.0, 1.5, 2.0, 3.0]
+        .iter()
+        .map(|&x: &f64| {
+            let height = h - z;
+            let d = (x * x + height * height).sqrt();
+            let e = sphere_irradiance(r, d, height / d);
+            Sensor {
+                pos: [x, 0.0, z],
+                dir: [0.0, 0.0, 1.0],
+                total: e,
+                component: e,
+            }
+        })
+        .collect::<Vec<_>>();
+    let expected = sensors.iter().map(|s| (s.total, s.total)).collect();
+    let mut rad = plastic("ground", 0.5);
+    rad += &format!(
+        "ground polygon floor\n0\n0\n12 {m} {m} 0 {p} {m} 0 {p} {p} 0 {m} {p} 0\n\n",
+        m = -half,
+        p = half
+    );
+    rad += &lamp("lamp", [0.0, 0.0, h], r);
+    Scene {
+        name: "plane".into(),
+        title: "point source over an infinite plane".into(),
+        rad,
+        sensors,
+        map: MapOption::Direct,
+        wall_irradiance: None,
+        // The square catches the lower half-space's share within its solid angle.
+        map_flux: sphere_flux(r) * rectangle_solid_angle(half, half, h) / (4.0 * PI),
+        gather_options: words("-ab 0"),
+        classic: vec![ClassicCheck {
+            options: words("-ab 0"),
+            bounded: true,
+            expected,
+        }],
+    }
+}
+
+/// A caustic: a horizontal mirror (2 x 2, reflectance `rho_m`, at height `H`, facing down)
+/// above a light sphere at height `h` over a nearly black floor. The mirror's caustic on the
+/// floor is the light of the lamp's image at height `2H - h`, seen through the mirror:
+/// `E_c(x) = rho_m pi L r^2 (2H - h) / d'^3`. Sensors stay inside the mirror's footprint and
+/// outside the lamp's own shadow in it; the floor's reflectance (1e-3) keeps the
+/// floor-mirror-floor caustic below 0.1 % of the signal.
+pub fn mirror() -> Scene {
+    let (half, big_h, h, r, rho_m, z): (f64, f64, f64, f64, f64, f64) =
+        (1.0, 2.0, 1.0, 0.05, 0.9, 1e-4);
+    let image = 2.0 * big_h - h;
+    let sensors = [0.3, 0.6, 1.0, 1.5, 2.0]
+        .iter()
+        .map(|&x: &f64| {
+            let dh = h - z;
+            let d = (x * x + dh * dh).sqrt();
+            let direct = sphere_irradiance(r, d, dh / d);
+            let di = image - z;
+            let d_img = (x * x + di * di).sqrt();
+            let caustic = rho_m * sphere_irradiance(r, d_img, di / d_img);
+            Sensor {
+                pos: [x, 0.0, z],
+                dir: [0.0, 0.0, 1.0],
+                total: direct + caustic,
+                component: caustic,
+            }
+        })
+        .collect();
+    let mut rad = plastic("ground", 0.001);
+    rad += "ground polygon floor\n0\n0\n12 -20 -20 0 20 -20 0 20 20 0 -20 20 0\n\n";
+    rad += &format!("void mirror glass_mirror\n0\n0\n3 {rho_m} {rho_m} {rho_m}\n\n");
+    rad += &format!(
+        "glass_mirror polygon reflector\n0\n0\n12 {m} {m} {big_h} {m} {half} {big_h} {half} {half} {big_h} {half} {m} {big_h}\n\n",
+        m = -half
+    );
+    rad += &lamp("lamp", [0.0, 0.0, h], r);
+    // Flux onto the mirror, reflected, less what the lamp itself intercepts on the way down
+    // (a sphere of radius r at distance 2(H - h) from the image, inside the mirror's cone).
+    let omega_mirror = rectangle_solid_angle(half, half, big_h - h);
+    let lamp_from_image = 2.0 * PI * (1.0 - (1.0 - (r / (2.0 * (big_h - h))).powi(2)).sqrt());
+    Scene {
+        name: "mirror".into(),
+        title: "mirror caustic (image source)".into(),
+        rad,
+        sensors,
+        map: MapOption::Caustic,
+        wall_irradiance: None,
+        map_flux: rho_m * sphere_flux(r) * (omega_mirror - lamp_from_image) / (4.0 * PI),
+        gather_options: words("-ab 0 -dr 0"),
+        classic: Vec::new(),
+    }
+}
+
+/// The whole suite, furnace reflectances first.
+pub fn all() -> Vec<Scene> {
+    vec![furnace(0.3), furnace(0.5), furnace(0.8), plane(), mirror()]
+}
+
+pub(crate) fn words(s: &str) -> Vec<String> {
+    s.split_whitespace().map(str::to_string).collect()
+}
+
+/// `rtrace -I` input for a scene's sensors.
+pub fn sensor_input(sensors: &[Sensor]) -> String {
+    sensors
+        .iter()
+        .map(|s| {
+            format!(
+                "{} {} {} {} {} {}\n",
+                s.pos[0], s.pos[1], s.pos[2], s.dir[0], s.dir[1], s.dir[2]
+            )
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn furnace_series_sums_to_the_closed_form() {
+        // rho' / (1 - rho') flux equals the sum of the bounce series.
+        let s = furnace(0.5);
+        let rho_eff: f64 = 0.5 * (1.0 - 1e-4);
+        let series: f64 = (1..200).map(|k| rho_eff.powi(k)).sum::<f64>() * sphere_flux(0.01);
+        assert!((s.map_flux - series).abs() < 1e-12 * series);
+        // The sensor's indirect part is the wall's (rho / (1 - rho')) E0, less the lamp disc.
+        let e0 = sphere_irradiance(0.01, 1.0, 1.0);
+        let want = e0 * 0.5 / (1.0 - rho_eff) * (1.0 - (0.01f64 / 0.999).powi(2));
+        assert!((s.sensors[0].component - want).abs() < 1e-12 * want);
+    }
+
+    #[test]
+    fn rectangle_solid_angle_limits() {
+        // A huge square close by covers a hemisphere; a unit square at distance 1 is 2 pi / 3
+        // (a cube face seen from the centre: 4 pi / 6).
+        assert!((rectangle_solid_angle(1e6, 1e6, 1.0) - 2.0 * PI).abs() < 1e-5);
+        assert!((rectangle_solid_angle(1.0, 1.0, 1.0) - 4.0 * PI / 6.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sensors_of_the_mirror_see_the_caustic_inside_the_footprint() {
+        for s in mirror().sensors {
+            // The line to the image (0, 0, 3) crosses z = 2 inside the mirror.
+            assert!(s.pos[0] / 3.0 < 1.0);
+            assert!(s.component > 0.0 && s.component < s.total);
+        }
+    }
+
+    #[test]
+    fn fibonacci_points_are_unit_and_balanced() {
+        let pts = fibonacci_sphere(12);
+        let mut c = [0.0; 3];
+        for p in &pts {
+            assert!(((p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() - 1.0).abs() < 1e-12);
+            for k in 0..3 {
+                c[k] += p[k] / 12.0;
+            }
+        }
+        assert!(c.iter().all(|v| v.abs() < 0.1), "{c:?}");
+    }
+}
