@@ -24,7 +24,7 @@ pub const PRECOMPUTED_BIAS_MAX: f64 = 0.10;
 /// Largest error of the Classic renderer on its analytic checks (the furnace truncated at
 /// `-ab` bounces, the plane's direct light): deterministic sampling of uniform radiance, so
 /// only the sphere-source sampling remains.
-pub const CLASSIC_MAX: f64 = 0.005;
+pub const CLASSIC_MAX: f64 = 0.002;
 /// Largest relative RMS error of the photon estimate at the sensors, at the quick run's
 /// settings (thousands of photons, bandwidth 20-80).
 pub const GATHER_RMS_MAX: f64 = 0.30;

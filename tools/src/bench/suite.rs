@@ -37,10 +37,11 @@ impl MapOption {
     }
 }
 
-/// One sensor: `rtrace -I` input (a point and the direction it faces) and its answer.
+/// One sensor: an `rtrace -i` ray (irradiance at the surface it hits, as RADIANCE's `-i`:
+/// photon estimates are surface bound) and the answer at that surface point.
 #[derive(Debug, Clone, Copy)]
 pub struct Sensor {
-    pub pos: [f64; 3],
+    pub origin: [f64; 3],
     pub dir: [f64; 3],
     /// The irradiance a converged render reports (W/m^2, every channel).
     pub total: f64,
@@ -128,35 +129,32 @@ fn fibonacci_sphere(n: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// Closed diffuse sphere of radius 1 and reflectance `rho`, lit by a light sphere of radius
-/// `r` at its centre. Sensors sit at radius `d` just inside the wall, facing the centre.
+/// Closed diffuse sphere of radius `R = 1` and reflectance `rho`, lit by a light sphere of
+/// radius `r` at its centre; sensor rays from half way out hit the wall.
 ///
-/// With `s = (r/R)^2` the fraction of a wall point's diffuse exitance the lamp absorbs and
-/// `rho' = rho (1 - s)`, the wall receives `E0 = pi L (r/R)^2` directly and
-/// `E0 rho' / (1 - rho')` indirectly (every bounce spreads uniformly over a sphere); a sensor
-/// at `d` receives `pi L (r/d)^2` directly and `E0 rho (1 - (r/d)^2) sum_k rho'^k`
-/// indirectly (the wall's radiance over its hemisphere, less the lamp's disc).
+/// With `s = (r/R)^2` the fraction of a wall point's diffuse exitance the lamp intercepts
+/// (and absorbs) and `rho' = rho (1 - s)`, the wall receives `E0 = pi L (r/R)^2` directly and
+/// `E0 rho' / (1 - rho')` indirectly: every bounce spreads uniformly over a sphere, so bounce
+/// `k` adds `E0 rho'^k`. Truncated after `N` bounces (Classic `-ab N`) the indirect part is
+/// `E0 sum_{k=1..N} rho'^k`.
 pub fn furnace(rho: f64) -> Scene {
-    let (big, r, d) = (1.0, 0.01, 0.999);
+    let (big, r) = (1.0, 0.01);
     let s = (r / big) * (r / big);
     let rho_eff = rho * (1.0 - s);
     let e0 = sphere_irradiance(r, big, 1.0);
-    let direct = sphere_irradiance(r, d, 1.0);
-    let lamp_disc = 1.0 - (r / d) * (r / d);
     let indirect_after = |bounces: Option<u32>| -> f64 {
-        let series = match bounces {
-            None => 1.0 / (1.0 - rho_eff),
-            Some(n) => (0..n).map(|k| rho_eff.powi(k as i32)).sum(),
-        };
-        e0 * rho * lamp_disc * series
+        match bounces {
+            None => e0 * rho_eff / (1.0 - rho_eff),
+            Some(n) => (1..=n).map(|k| e0 * rho_eff.powi(k as i32)).sum(),
+        }
     };
     let indirect = indirect_after(None);
     let sensors: Vec<Sensor> = fibonacci_sphere(12)
         .into_iter()
         .map(|p| Sensor {
-            pos: [p[0] * d, p[1] * d, p[2] * d],
-            dir: [-p[0], -p[1], -p[2]],
-            total: direct + indirect,
+            origin: [p[0] * 0.5 * big, p[1] * 0.5 * big, p[2] * 0.5 * big],
+            dir: p,
+            total: e0 + indirect,
             component: indirect,
         })
         .collect();
@@ -169,7 +167,7 @@ pub fn furnace(rho: f64) -> Scene {
             ClassicCheck {
                 options: words(&format!("-ab {ab} -ad {ad} -aa 0 -lw 1e-6")),
                 bounded,
-                expected: vec![(direct + ind, ind); sensors.len()],
+                expected: vec![(e0 + ind, ind); sensors.len()],
             }
         })
         .collect();
@@ -184,7 +182,7 @@ pub fn furnace(rho: f64) -> Scene {
         map: MapOption::Global,
         // Photons land on the wall after 1, 2, ... bounces; the lamp absorbs the rest.
         map_flux: sphere_flux(r) * rho_eff / (1.0 - rho_eff),
-        wall_irradiance: Some(e0 * rho_eff / (1.0 - rho_eff)),
+        wall_irradiance: Some(indirect),
         gather_options: words("-ab -1"),
         classic,
     }
@@ -194,16 +192,15 @@ pub fn furnace(rho: f64) -> Scene {
 /// `E(x) = pi L r^2 h / d^3` (inverse square and cosine law), measured through the direct
 /// photon map (`-apd`), which replaces the direct calculation when rendering.
 pub fn plane() -> Scene {
-    let (half, r, h, z): (f64, f64, f64, f64) = (100.0, 0.05, 1.0, 1e-4);
+    let (half, r, h): (f64, f64, f64) = (100.0, 0.05, 1.0);
     let sensors = [0.0, 0.5, 1.0, 1.5, 2.0, 3.0]
         .iter()
         .map(|&x: &f64| {
-            let height = h - z;
-            let d = (x * x + height * height).sqrt();
-            let e = sphere_irradiance(r, d, height / d);
+            let d = (x * x + h * h).sqrt();
+            let e = sphere_irradiance(r, d, h / d);
             Sensor {
-                pos: [x, 0.0, z],
-                dir: [0.0, 0.0, 1.0],
+                origin: [x, 0.0, 0.5],
+                dir: [0.0, 0.0, -1.0],
                 total: e,
                 component: e,
             }
@@ -242,21 +239,18 @@ pub fn plane() -> Scene {
 /// outside the lamp's own shadow in it; the floor's reflectance (1e-3) keeps the
 /// floor-mirror-floor caustic below 0.1 % of the signal.
 pub fn mirror() -> Scene {
-    let (half, big_h, h, r, rho_m, z): (f64, f64, f64, f64, f64, f64) =
-        (1.0, 2.0, 1.0, 0.05, 0.9, 1e-4);
+    let (half, big_h, h, r, rho_m): (f64, f64, f64, f64, f64) = (1.0, 2.0, 1.0, 0.05, 0.9);
     let image = 2.0 * big_h - h;
     let sensors = [0.3, 0.6, 1.0, 1.5, 2.0]
         .iter()
         .map(|&x: &f64| {
-            let dh = h - z;
-            let d = (x * x + dh * dh).sqrt();
-            let direct = sphere_irradiance(r, d, dh / d);
-            let di = image - z;
-            let d_img = (x * x + di * di).sqrt();
-            let caustic = rho_m * sphere_irradiance(r, d_img, di / d_img);
+            let d = (x * x + h * h).sqrt();
+            let direct = sphere_irradiance(r, d, h / d);
+            let d_img = (x * x + image * image).sqrt();
+            let caustic = rho_m * sphere_irradiance(r, d_img, image / d_img);
             Sensor {
-                pos: [x, 0.0, z],
-                dir: [0.0, 0.0, 1.0],
+                origin: [x, 0.0, 0.5],
+                dir: [0.0, 0.0, -1.0],
                 total: direct + caustic,
                 component: caustic,
             }
@@ -296,14 +290,14 @@ pub(crate) fn words(s: &str) -> Vec<String> {
     s.split_whitespace().map(str::to_string).collect()
 }
 
-/// `rtrace -I` input for a scene's sensors.
+/// `rtrace -i` input for a scene's sensors.
 pub fn sensor_input(sensors: &[Sensor]) -> String {
     sensors
         .iter()
         .map(|s| {
             format!(
                 "{} {} {} {} {} {}\n",
-                s.pos[0], s.pos[1], s.pos[2], s.dir[0], s.dir[1], s.dir[2]
+                s.origin[0], s.origin[1], s.origin[2], s.dir[0], s.dir[1], s.dir[2]
             )
         })
         .collect()
@@ -320,10 +314,12 @@ mod tests {
         let rho_eff: f64 = 0.5 * (1.0 - 1e-4);
         let series: f64 = (1..200).map(|k| rho_eff.powi(k)).sum::<f64>() * sphere_flux(0.01);
         assert!((s.map_flux - series).abs() < 1e-12 * series);
-        // The sensor's indirect part is the wall's (rho / (1 - rho')) E0, less the lamp disc.
+        // The wall's indirect irradiance is E0 rho' / (1 - rho'); Classic -ab 2 gets two terms.
         let e0 = sphere_irradiance(0.01, 1.0, 1.0);
-        let want = e0 * 0.5 / (1.0 - rho_eff) * (1.0 - (0.01f64 / 0.999).powi(2));
+        let want = e0 * rho_eff / (1.0 - rho_eff);
         assert!((s.sensors[0].component - want).abs() < 1e-12 * want);
+        let two = e0 * (rho_eff + rho_eff * rho_eff);
+        assert!((s.classic[1].expected[0].1 - two).abs() < 1e-12 * two);
     }
 
     #[test]
@@ -338,7 +334,7 @@ mod tests {
     fn sensors_of_the_mirror_see_the_caustic_inside_the_footprint() {
         for s in mirror().sensors {
             // The line to the image (0, 0, 3) crosses z = 2 inside the mirror.
-            assert!(s.pos[0] / 3.0 < 1.0);
+            assert!(s.origin[0] / 3.0 < 1.0);
             assert!(s.component > 0.0 && s.component < s.total);
         }
     }

@@ -282,7 +282,7 @@ pub fn classic_rows(runner: &Runner, p: &Prepared) -> Vec<Row> {
         .classic
         .iter()
         .map(|check| {
-            let mut args = words("-h -I");
+            let mut args = words("-h -i");
             args.extend(check.options.iter().cloned());
             args.push(p.octree.clone());
             let mut row = empty_row(&p.scene.name, "classic", &check.options.join(" "), 1);
@@ -424,7 +424,7 @@ impl<'a> Bench<'a> {
         s: &Settings,
         map: &str,
     ) -> Result<(Vec<f64>, f64, Option<u64>)> {
-        let mut args = words("-h -I");
+        let mut args = words("-h -i");
         args.extend(["-n".to_string(), s.threads.to_string()]);
         args.extend(p.scene.gather_options.iter().cloned());
         args.extend(["-ap".to_string(), map.to_string(), s.bandwidth.to_string()]);
