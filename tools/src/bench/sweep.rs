@@ -32,6 +32,12 @@ pub struct Settings {
     pub zstd: Option<i32>,
     /// `-n` of both mkpmap and rtrace.
     pub threads: usize,
+    /// `rtrace -apgt/-apct t`: irradiance threshold, as a multiple of the scene's mean
+    /// photon-map irradiance at the sensors.
+    pub threshold: Option<f64>,
+    /// `rtrace` options replacing the scene's way of reaching the map (e.g. `-ab 1 -ad 64`,
+    /// a final gather, instead of `-ab -1`).
+    pub gather: Option<String>,
 }
 
 impl Settings {
@@ -45,6 +51,8 @@ impl Settings {
             cache_photons: None,
             zstd: None,
             threads: 1,
+            threshold: None,
+            gather: None,
         }
     }
 }
@@ -183,6 +191,29 @@ pub fn plan(scale: Scale) -> Vec<Sweep> {
             steps: [0.02, 0.05, 0.1, 0.3]
                 .iter()
                 .map(|&r| (r.to_string(), vary(&base, |s| s.max_radius = Some(r))))
+                .collect(),
+        });
+        sweeps.push(Sweep {
+            knob: "threshold",
+            title: "irradiance threshold (rtrace -apgt/-apct, times the mean map irradiance)",
+            scenes: names(&["furnace50", "mirror"]),
+            steps: [0.01, 0.1, 0.3, 1.0]
+                .iter()
+                .map(|&t| (format!("{t}x"), vary(&base, |s| s.threshold = Some(t))))
+                .collect(),
+        });
+        sweeps.push(Sweep {
+            knob: "gather",
+            title: "direct visualisation (-ab -1) or final gather (-ab 1 -ad n)",
+            scenes: furnaces.clone(),
+            steps: ["-ab -1", "-ab 1 -ad 16", "-ab 1 -ad 64", "-ab 1 -ad 256"]
+                .iter()
+                .map(|&g| {
+                    (
+                        g.to_string(),
+                        vary(&base, |s| s.gather = Some(g.to_string())),
+                    )
+                })
                 .collect(),
         });
         sweeps.push(Sweep {
@@ -336,8 +367,8 @@ struct Built {
 pub struct Bench<'a> {
     pub runner: &'a Runner,
     pub seeds: Vec<u64>,
-    /// Set to the reason once `rtrace -ap` has failed: the render half is then skipped.
-    pub gather_pending: Option<String>,
+    /// Why `rtrace -ap` failed, per kind of map: the render half is then skipped for it.
+    pub gather_pending: Vec<(MapOption, String)>,
     maps: HashMap<String, Built>,
     serial: usize,
 }
@@ -347,10 +378,18 @@ impl<'a> Bench<'a> {
         Bench {
             runner,
             seeds,
-            gather_pending: None,
+            gather_pending: Vec::new(),
             maps: HashMap::new(),
             serial: 0,
         }
+    }
+
+    /// Why maps of kind `map` cannot be rendered, if they cannot.
+    pub fn pending(&self, map: MapOption) -> Option<&str> {
+        self.gather_pending
+            .iter()
+            .find(|(m, _)| *m == map)
+            .map(|(_, why)| why.as_str())
     }
 
     /// Removes the maps of the last scene (they can be large).
@@ -426,13 +465,26 @@ impl<'a> Bench<'a> {
     ) -> Result<(Vec<f64>, f64, Option<u64>)> {
         let mut args = words("-h -i");
         args.extend(["-n".to_string(), s.threads.to_string()]);
-        args.extend(p.scene.gather_options.iter().cloned());
+        match &s.gather {
+            Some(g) => args.extend(words(g)),
+            None => args.extend(p.scene.gather_options.iter().cloned()),
+        }
         args.extend(["-ap".to_string(), map.to_string(), s.bandwidth.to_string()]);
         if let Some(m) = s.bias_max {
             args.push(m.to_string());
         }
         if let Some(r) = s.max_radius {
             args.extend(["-am".to_string(), r.to_string()]);
+        }
+        if let Some(t) = s.threshold {
+            let option = match p.scene.map {
+                MapOption::Caustic => "-apct",
+                MapOption::Volume => "-apvt",
+                _ => "-apgt",
+            };
+            let sensors = &p.scene.sensors;
+            let level = sensors.iter().map(|x| x.component).sum::<f64>() / sensors.len() as f64;
+            args.extend([option.to_string(), format!("{:e}", t * level)]);
         }
         if let Some(c) = s.cache_photons {
             args.extend(["-aC".to_string(), c.to_string()]);
@@ -459,7 +511,7 @@ impl<'a> Bench<'a> {
             infos.push(built.info);
             walls.push(built.wall);
             rss = rss.max(built.rss);
-            if self.gather_pending.is_some() {
+            if self.pending(p.scene.map).is_some() {
                 continue;
             }
             match self.render(p, s, &built.path) {
@@ -471,7 +523,7 @@ impl<'a> Bench<'a> {
                 Err(e) => {
                     let msg = format!("{e:#}");
                     if msg.contains("-ap") || msg.contains("not yet supported") {
-                        self.gather_pending = Some(msg);
+                        self.gather_pending.push((p.scene.map, msg));
                     } else {
                         row.status = format!("render failed: {msg}");
                     }
@@ -502,7 +554,7 @@ impl<'a> Bench<'a> {
             row.irradiance = relative_errors(&values, &expected);
             row.render_s = Some(mean(&render_walls));
             row.render_rss = render_rss;
-        } else if let Some(why) = &self.gather_pending {
+        } else if let Some(why) = self.pending(p.scene.map) {
             if row.status == "ok" {
                 row.status = format!("render pending: {why}");
             }

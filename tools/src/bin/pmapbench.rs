@@ -175,10 +175,16 @@ fn body() -> Result<()> {
         machine(),
         profile,
         seeds.len(),
-        bench
-            .gather_pending
-            .as_deref()
-            .map_or("yes".to_string(), |w| format!("pending ({w})")),
+        if bench.gather_pending.is_empty() {
+            "yes".to_string()
+        } else {
+            let why: Vec<String> = bench
+                .gather_pending
+                .iter()
+                .map(|(m, w)| format!("{} maps pending ({w})", m.flag()))
+                .collect();
+            format!("yes, except: {}", why.join("; "))
+        },
     );
     md += &markdown(&rows, &titles);
     let mut figures = Vec::new();
