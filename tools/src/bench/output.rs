@@ -214,6 +214,7 @@ mod tests {
             knob: "photons".into(),
             value: value.into(),
             seeds: 2,
+            bandwidth: 50,
             photons: 1000.0,
             map_bytes: 22000.0,
             build_s: 0.5,

@@ -116,6 +116,20 @@ pub fn rectangle_solid_angle(a: f64, b: f64, d: f64) -> f64 {
     4.0 * (a * b / ((a * a + d * d) * (b * b + d * d)).sqrt()).asin()
 }
 
+/// `n` points spread evenly over the annulus `r0 <= |p| <= r1` of the plane (a sunflower
+/// spiral), deterministic.
+fn sunflower(n: usize, r0: f64, r1: f64) -> Vec<[f64; 2]> {
+    let golden = PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let t = (i as f64 + 0.5) / n as f64;
+            let rho = (r0 * r0 + (r1 * r1 - r0 * r0) * t).sqrt();
+            let phi = golden * i as f64;
+            [rho * phi.cos(), rho * phi.sin()]
+        })
+        .collect()
+}
+
 /// `n` points spread evenly over the unit sphere (a Fibonacci lattice), deterministic.
 fn fibonacci_sphere(n: usize) -> Vec<[f64; 3]> {
     let golden = PI * (3.0 - 5f64.sqrt());
@@ -137,7 +151,7 @@ fn fibonacci_sphere(n: usize) -> Vec<[f64; 3]> {
 /// `E0 rho' / (1 - rho')` indirectly: every bounce spreads uniformly over a sphere, so bounce
 /// `k` adds `E0 rho'^k`. Truncated after `N` bounces (Classic `-ab N`) the indirect part is
 /// `E0 sum_{k=1..N} rho'^k`.
-pub fn furnace(rho: f64) -> Scene {
+pub fn furnace(rho: f64, sensor_count: usize) -> Scene {
     let (big, r) = (1.0, 0.01);
     let s = (r / big) * (r / big);
     let rho_eff = rho * (1.0 - s);
@@ -149,7 +163,7 @@ pub fn furnace(rho: f64) -> Scene {
         }
     };
     let indirect = indirect_after(None);
-    let sensors: Vec<Sensor> = fibonacci_sphere(12)
+    let sensors: Vec<Sensor> = fibonacci_sphere(sensor_count)
         .into_iter()
         .map(|p| Sensor {
             origin: [p[0] * 0.5 * big, p[1] * 0.5 * big, p[2] * 0.5 * big],
@@ -191,15 +205,15 @@ pub fn furnace(rho: f64) -> Scene {
 /// A large diffuse square (half size `A`) at z = 0 under a light sphere at height `h`:
 /// `E(x) = pi L r^2 h / d^3` (inverse square and cosine law), measured through the direct
 /// photon map (`-apd`), which replaces the direct calculation when rendering.
-pub fn plane() -> Scene {
+pub fn plane(sensor_count: usize) -> Scene {
     let (half, r, h): (f64, f64, f64) = (100.0, 0.05, 1.0);
-    let sensors = [0.0, 0.5, 1.0, 1.5, 2.0, 3.0]
-        .iter()
-        .map(|&x: &f64| {
-            let d = (x * x + h * h).sqrt();
+    let sensors = sunflower(sensor_count, 0.0, 3.0)
+        .into_iter()
+        .map(|[x, y]| {
+            let d = (x * x + y * y + h * h).sqrt();
             let e = sphere_irradiance(r, d, h / d);
             Sensor {
-                origin: [x, 0.0, 0.5],
+                origin: [x, y, 0.5],
                 dir: [0.0, 0.0, -1.0],
                 total: e,
                 component: e,
@@ -238,18 +252,18 @@ pub fn plane() -> Scene {
 /// `E_c(x) = rho_m pi L r^2 (2H - h) / d'^3`. Sensors stay inside the mirror's footprint and
 /// outside the lamp's own shadow in it; the floor's reflectance (1e-3) keeps the
 /// floor-mirror-floor caustic below 0.1 % of the signal.
-pub fn mirror() -> Scene {
+pub fn mirror(sensor_count: usize) -> Scene {
     let (half, big_h, h, r, rho_m): (f64, f64, f64, f64, f64) = (1.0, 2.0, 1.0, 0.05, 0.9);
     let image = 2.0 * big_h - h;
-    let sensors = [0.3, 0.6, 1.0, 1.5, 2.0]
-        .iter()
-        .map(|&x: &f64| {
-            let d = (x * x + h * h).sqrt();
+    let sensors = sunflower(sensor_count, 0.3, 2.0)
+        .into_iter()
+        .map(|[x, y]| {
+            let d = (x * x + y * y + h * h).sqrt();
             let direct = sphere_irradiance(r, d, h / d);
-            let d_img = (x * x + image * image).sqrt();
+            let d_img = (x * x + y * y + image * image).sqrt();
             let caustic = rho_m * sphere_irradiance(r, d_img, image / d_img);
             Sensor {
-                origin: [x, 0.0, 0.5],
+                origin: [x, y, 0.5],
                 dir: [0.0, 0.0, -1.0],
                 total: direct + caustic,
                 component: caustic,
@@ -281,9 +295,16 @@ pub fn mirror() -> Scene {
     }
 }
 
-/// The whole suite, furnace reflectances first.
-pub fn all() -> Vec<Scene> {
-    vec![furnace(0.3), furnace(0.5), furnace(0.8), plane(), mirror()]
+/// The whole suite, furnace reflectances first, with `sensor_count` sensors per scene.
+pub fn all(sensor_count: usize) -> Vec<Scene> {
+    let n = sensor_count.max(1);
+    vec![
+        furnace(0.3, n),
+        furnace(0.5, n),
+        furnace(0.8, n),
+        plane(n),
+        mirror(n),
+    ]
 }
 
 pub(crate) fn words(s: &str) -> Vec<String> {
@@ -310,7 +331,7 @@ mod tests {
     #[test]
     fn furnace_series_sums_to_the_closed_form() {
         // rho' / (1 - rho') flux equals the sum of the bounce series.
-        let s = furnace(0.5);
+        let s = furnace(0.5, 12);
         let rho_eff: f64 = 0.5 * (1.0 - 1e-4);
         let series: f64 = (1..200).map(|k| rho_eff.powi(k)).sum::<f64>() * sphere_flux(0.01);
         assert!((s.map_flux - series).abs() < 1e-12 * series);
@@ -332,9 +353,12 @@ mod tests {
 
     #[test]
     fn sensors_of_the_mirror_see_the_caustic_inside_the_footprint() {
-        for s in mirror().sensors {
-            // The line to the image (0, 0, 3) crosses z = 2 inside the mirror.
-            assert!(s.origin[0] / 3.0 < 1.0);
+        for s in mirror(50).sensors {
+            // The line to the image (0, 0, 3) crosses z = 2 inside the mirror, and outside
+            // the lamp's shadow (radius 0.05 at z = 1, i.e. 0.075 on the floor).
+            let rho = s.origin[0].hypot(s.origin[1]);
+            assert!(s.origin[0].abs() / 3.0 < 1.0 && s.origin[1].abs() / 3.0 < 1.0);
+            assert!(rho > 0.075 * 2.0 && rho <= 2.0 + 1e-12);
             assert!(s.component > 0.0 && s.component < s.total);
         }
     }

@@ -266,6 +266,8 @@ pub struct Row {
     pub knob: String,
     pub value: String,
     pub seeds: usize,
+    /// Photons per estimate (the minimum when bias compensation is on); 0 for Classic.
+    pub bandwidth: u32,
     pub photons: f64,
     pub map_bytes: f64,
     /// mkpmap (+ pmaptool) wall seconds.
@@ -342,6 +344,7 @@ fn empty_row(scene: &str, knob: &str, value: &str, seeds: usize) -> Row {
         knob: knob.into(),
         value: value.into(),
         seeds,
+        bandwidth: 0,
         photons: 0.0,
         map_bytes: 0.0,
         build_s: 0.0,
@@ -498,6 +501,7 @@ impl<'a> Bench<'a> {
     /// One step on one scene, over every seed.
     pub fn step(&mut self, p: &Prepared, knob: &str, label: &str, s: &Settings) -> Row {
         let mut row = empty_row(&p.scene.name, knob, label, self.seeds.len());
+        row.bandwidth = s.bandwidth;
         let (mut infos, mut walls, mut rss) = (Vec::new(), Vec::new(), None::<u64>);
         let (mut values, mut render_walls, mut render_rss) = (Vec::new(), Vec::new(), None::<u64>);
         for seed in self.seeds.clone() {

@@ -32,6 +32,9 @@ struct Cli {
     /// Where the CSV, Markdown and SVG files go.
     #[arg(long, default_value = "docs/bench")]
     out: PathBuf,
+    /// Sensor rays per scene (default 2000, or 200 with --quick).
+    #[arg(long)]
+    sensors: Option<usize>,
     /// Work folder for scenes and maps (default: a fresh folder under the system's temp).
     #[arg(long)]
     work: Option<PathBuf>,
@@ -105,7 +108,7 @@ fn body() -> Result<()> {
     let load_before = shell_line("uptime", &[]);
     let clock = Instant::now();
 
-    let scenes: Vec<_> = suite::all()
+    let scenes: Vec<_> = suite::all(cli.sensors.unwrap_or(if cli.quick { 200 } else { 2000 }))
         .into_iter()
         .filter(|s| wanted_scene(&s.name))
         .collect();
