@@ -18,8 +18,9 @@ use sweep::Row;
 /// Largest relative error of a map's total flux in any one run (the quick run's maps hold
 /// 2k-8k photons: the count's Poisson noise alone is 1-2 % there, so 6 % is over 3 sigma).
 pub const MAP_FLUX_MAX: f64 = 0.06;
-/// Largest |mean error| of a precomputed map's stored irradiance at bandwidth 50 (the
-/// estimate is known to run about k/(k-2) high, 4 %, see docs/pmapbench.md).
+/// Largest |mean error| of a precomputed map's stored irradiance at bandwidths of 50 and
+/// more (the estimate is known to run about k/(k-2) high, 4 % at 50, 25 % at 10: see
+/// docs/pmapbench.md; smaller bandwidths are reported, not bounded).
 pub const PRECOMPUTED_BIAS_MAX: f64 = 0.10;
 /// Largest relative RMS and largest single error of the Classic renderer on its analytic
 /// checks (the furnace truncated at `-ab` bounces, the plane's direct light): the wall's
@@ -73,7 +74,7 @@ pub fn check(rows: &[Row]) -> Vec<String> {
         let precomputed = r.knob.starts_with("precompute");
         match r.map_error {
             Some(e) if precomputed => {
-                if e.bias.abs() > PRECOMPUTED_BIAS_MAX {
+                if r.bandwidth >= 50 && e.bias.abs() > PRECOMPUTED_BIAS_MAX {
                     broken.push(format!(
                         "{}: precomputed irradiance off by {:+.2} % (bound {:.0} %)",
                         name(r),

@@ -150,6 +150,17 @@ impl CharBoundary for String {
     }
 }
 
+/// Knobs that change only the render (`rtrace` options), not the map.
+const RENDER_KNOBS: [&str; 7] = [
+    "bandwidth",
+    "bias",
+    "threshold",
+    "radius",
+    "gather",
+    "cache",
+    "classic",
+];
+
 /// The plots of one knob: the sensors' irradiance error against build + render time, and the
 /// map's own error against build time. `None` when a plot would be empty.
 pub fn plots(rows: &[Row], knob: &str, title: &str) -> (Option<String>, Option<String>) {
@@ -173,15 +184,26 @@ pub fn plots(rows: &[Row], knob: &str, title: &str) -> (Option<String>, Option<S
             .filter(|s| !s.points.is_empty())
             .collect()
     };
+    // Knobs of the render alone are plotted against the render's time (the map is the same).
+    let render_only = RENDER_KNOBS.contains(&knob);
     let irr = series(&|r| {
         let i = r.irradiance?;
-        Some((r.build_s + r.render_s?, i.rms))
+        let t = if render_only {
+            r.render_s?
+        } else {
+            r.build_s + r.render_s?
+        };
+        Some((t, i.rms))
     });
     let map = series(&|r| Some((r.build_s, r.map_error?.rms)));
     let irr_plot = (!irr.is_empty()).then(|| {
         render(&Plot {
             title: format!("{knob}: sensor irradiance error vs time"),
-            x_label: "mkpmap + rtrace wall time (s)".into(),
+            x_label: if render_only {
+                "rtrace wall time (s)".into()
+            } else {
+                "mkpmap + rtrace wall time (s)".into()
+            },
             y_label: format!("relative RMS error ({title})"),
             series: irr,
         })

@@ -172,19 +172,27 @@ pub fn furnace(rho: f64, sensor_count: usize) -> Scene {
             component: indirect,
         })
         .collect();
-    // -ab 2 -ad 256 loses the second bounce (the renderer's division count at depth 2; -ad 32
-    // keeps it): reported, not bounded, until the renderer is fixed.
-    let classic = [(1, 256, true), (2, 32, true), (2, 256, false)]
-        .iter()
-        .map(|&(ab, ad, bounded)| {
-            let ind = indirect_after(Some(ab));
-            ClassicCheck {
-                options: words(&format!("-ab {ab} -ad {ad} -aa 0 -lw 1e-6")),
-                bounded,
-                expected: vec![(e0 + ind, ind); sensors.len()],
-            }
-        })
-        .collect();
+    // At -ad 64 and more the hits of second-level rays lose their direct light under the
+    // default direct threshold (-dt 0.03), so -ab 2 -ad 256 is 1 + rho, not 1 + rho + rho^2
+    // (-dt 0 or -ad 32 give the right sum): reported, not bounded, until the renderer is
+    // fixed (docs/pmapbench.md).
+    let classic = [
+        ("-ab 1 -ad 256", true),
+        ("-ab 2 -ad 32", true),
+        ("-ab 2 -ad 256 -dt 0", true),
+        ("-ab 2 -ad 256", false),
+    ]
+    .iter()
+    .map(|&(opts, bounded)| {
+        let ab = if opts.starts_with("-ab 1") { 1 } else { 2 };
+        let ind = indirect_after(Some(ab));
+        ClassicCheck {
+            options: words(&format!("{opts} -aa 0 -lw 1e-6")),
+            bounded,
+            expected: vec![(e0 + ind, ind); sensors.len()],
+        }
+    })
+    .collect();
     let mut rad = plastic("wall", rho);
     rad += "wall bubble shell\n0\n0\n4 0 0 0 1\n\n";
     rad += &lamp("lamp", [0.0, 0.0, 0.0], r);

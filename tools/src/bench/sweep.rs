@@ -197,7 +197,7 @@ pub fn plan(scale: Scale) -> Vec<Sweep> {
             knob: "threshold",
             title: "irradiance threshold (rtrace -apgt/-apct, times the mean map irradiance)",
             scenes: names(&["furnace50", "mirror"]),
-            steps: [0.01, 0.1, 0.3, 1.0]
+            steps: [0.1, 1.0, 3.0, 10.0]
                 .iter()
                 .map(|&t| (format!("{t}x"), vary(&base, |s| s.threshold = Some(t))))
                 .collect(),
@@ -206,15 +206,22 @@ pub fn plan(scale: Scale) -> Vec<Sweep> {
             knob: "gather",
             title: "direct visualisation (-ab -1) or final gather (-ab 1 -ad n)",
             scenes: furnaces.clone(),
-            steps: ["-ab -1", "-ab 1 -ad 16", "-ab 1 -ad 64", "-ab 1 -ad 256"]
-                .iter()
-                .map(|&g| {
-                    (
-                        g.to_string(),
-                        vary(&base, |s| s.gather = Some(g.to_string())),
-                    )
-                })
-                .collect(),
+            steps: [
+                "-ab -1",
+                "-ab 1 -ad 16",
+                "-ab 1 -ad 64",
+                "-ab 1 -ad 256",
+                "-ab 1 -ad 64 -dt 0",
+                "-ab 1 -ad 256 -dt 0",
+            ]
+            .iter()
+            .map(|&g| {
+                (
+                    g.to_string(),
+                    vary(&base, |s| s.gather = Some(g.to_string())),
+                )
+            })
+            .collect(),
         });
         sweeps.push(Sweep {
             knob: "cache",
