@@ -225,15 +225,17 @@ pub fn plan(scale: Scale) -> Vec<Sweep> {
         });
         sweeps.push(Sweep {
             knob: "cache",
-            title: "photon cache budget (rtrace -aC photons)",
+            title:
+                "photon cache budget (rtrace -aC photons; zstd 3 map: raw maps are read in place)",
             scenes: names(&["furnace50"]),
-            steps: [2_000u64, 20_000, 200_000, 2_000_000]
+            steps: [20_000u64, 100_000, 300_000, 2_000_000]
                 .iter()
                 .map(|&c| {
-                    (
-                        photon_label(c),
-                        vary(&big_base, |s| s.cache_photons = Some(c)),
-                    )
+                    let s = vary(&big_base, |s| {
+                        s.cache_photons = Some(c);
+                        s.zstd = Some(3);
+                    });
+                    (photon_label(c), s)
                 })
                 .collect(),
         });
