@@ -14,8 +14,17 @@ bin="$root/target/release"
 "$bin/mkpmap" -fo+ -apg "$out/cornell.gpm" 200k -apc "$out/cornell.cpm" 50k -n 2 -t 5 \
     "$out/cornell.oct"
 "$bin/pmapinfo" "$out/cornell.gpm" "$out/cornell.cpm"
-# RADIANCE-Classic render (photon gathering in rpict is still to come).
-"$bin/rpict" -vf "$here/view.vf" -x 512 -y 512 -ab 1 -ad 128 -aa 0 -n 2 -t 10 \
+# Photon-mapped render: caustic photons at the primary hits, global photons at the ends of
+# one bounce of ambient sampling (final gather), bandwidth 50 each; -t prints the photon
+# statistics. No irradiance cache yet, hence -aa 0.
+"$bin/rpict" -vf "$here/view.vf" -x 512 -y 512 -ab 1 -ad 128 -aa 0 -as 0 -n 2 -t 10 \
+    -ap "$out/cornell.gpm" 50 -ap "$out/cornell.cpm" 50 \
     -o "$out/cornell.hdr" "$out/cornell.oct"
 "$bin/getinfo" "$out/cornell.hdr"
+# Optional: the RADIANCE-Classic render for comparison (CLASSIC=1); it misses the glass
+# sphere's caustic, which only the photon map carries.
+if [ "${CLASSIC:-0}" = 1 ]; then
+    "$bin/rpict" -vf "$here/view.vf" -x 512 -y 512 -ab 2 -ad 128 -aa 0 -as 0 -n 2 -t 10 \
+        -o "$out/cornell-classic.hdr" "$out/cornell.oct"
+fi
 echo "wrote $out/cornell.oct, cornell.gpm, cornell.cpm, cornell.hdr"

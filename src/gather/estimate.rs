@@ -66,7 +66,7 @@ impl Gatherer {
             AUTO_RADIUS_FACTOR * (max + 1) as f64 * h.mean_distance * h.mean_distance
                 / h.photon_count as f64
         };
-        if !(radius2 > 0.0) {
+        if radius2.is_nan() || radius2 <= 0.0 {
             // A map of photons all on one point: no radius can be derived.
             radius2 = f64::INFINITY;
         }

@@ -159,7 +159,7 @@ impl PhotonMaps {
                     spec.path.display()
                 ));
             }
-            if map.len() > 0 && max as u64 > map.len() && kind != MapKind::PrecomputedGlobal {
+            if !map.is_empty() && max as u64 > map.len() && kind != MapKind::PrecomputedGlobal {
                 warnings.push(format!(
                     "{} {}: bandwidth {max} exceeds the map's {} photons",
                     spec.option,
@@ -249,12 +249,24 @@ impl PhotonMaps {
             .collect()
     }
 
-    /// The `-t` lines, one per map.
+    /// The `-t` lines: one per map, and one per compressed map's block cache.
     pub fn report_lines(&self) -> Vec<String> {
-        self.statistics()
-            .into_iter()
-            .map(|(k, s)| s.line(k))
-            .collect()
+        let mut lines = Vec::new();
+        for g in self.gatherers() {
+            let kind = g.kind().name();
+            lines.push(g.stats().line(kind));
+            if g.map().header().compression != radphoton_storage::Compression::Raw {
+                let c = g.map().cache_stats();
+                lines.push(format!(
+                    "{kind} photon cache: {} hits, {} misses, {} blocks ({:.1} MiB) resident",
+                    c.hits,
+                    c.misses,
+                    c.resident_blocks,
+                    c.resident_bytes as f64 / (1 << 20) as f64
+                ));
+            }
+        }
+        lines
     }
 
     /// The loaded gatherers (global, precomputed, caustic; for tests and benchmarks).

@@ -13,6 +13,7 @@ const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
 const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
 const RPICT: &str = env!("CARGO_BIN_EXE_rpict");
 const PVALUE: &str = env!("CARGO_BIN_EXE_pvalue");
+const PMAPTOOL: &str = env!("CARGO_BIN_EXE_pmaptool");
 
 fn text(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
@@ -294,6 +295,59 @@ fn final_gather_is_deterministic_across_threads_and_agrees_with_the_map() {
         "{total} vs {analytic}"
     );
     let _ = oct;
+}
+
+#[test]
+fn compressed_maps_larger_than_the_cache_give_the_same_picture() {
+    let dir = tempfile::tempdir().unwrap();
+    furnace(dir.path());
+    // 40k photons in 2 blocks; a 1 KiB budget holds none of them, so every block is
+    // decompressed again on each use.
+    mkpmap(
+        dir.path(),
+        &["-apg", "g.gpm", "40k", "-n", "2", "furnace.oct"],
+    );
+    let o = run(
+        PMAPTOOL,
+        &["reencode", "--zstd", "3", "g.gpm", "z.gpm"],
+        b"",
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let input = sensors(200);
+    let trace = |map: &str, cache: &str| {
+        let a = [
+            "-h",
+            "-I",
+            "-aa",
+            "0",
+            "-ab",
+            "-1",
+            "-ap",
+            map,
+            "40",
+            "-aC",
+            cache,
+            "-n",
+            "2",
+            "-t",
+            "100",
+            "furnace.oct",
+        ];
+        let o = run(RTRACE, &a, input.as_bytes(), dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+        o
+    };
+    let raw = trace("g.gpm", "1m");
+    let tiny = trace("z.gpm", "1kb");
+    let roomy = trace("z.gpm", "64mb");
+    assert_eq!(raw.stdout, tiny.stdout);
+    assert_eq!(raw.stdout, roomy.stdout);
+    assert!(
+        stderr(&tiny).contains("global photon cache"),
+        "{}",
+        stderr(&tiny)
+    );
 }
 
 /// A closed diffuse box (reflectance 0.5 white, red and green side walls) with a square

@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# Photon gathering figures (docs/gather.md): render time and error of the bundled Cornell
+# box against photon count and bandwidth, bias compensation, precomputed photons,
+# irradiance thresholds, and three cache budgets on zstd and raw maps; then the speed
+# anchor (512 x 512, 1M global + 1M caustic photons, -ab 1 -ad 512 -as 0, bandwidth 50).
+#
+# Usage: benches/gather.sh [work-dir]   (default: out/gather-bench)
+#   RES=128      picture size of the table runs
+#   AD=128       -ad of the table runs
+#   ANCHOR=1     also run the 512 x 512 -ad 512 speed anchor (minutes on 2 loaded cores)
+#   BUILD=0      skip the release build (binaries already in target/release)
+# Error = relative RMS pixel difference and mean relative difference of the brightness
+# against a reference render from independent maps (1M + 1M photons, seed 99, bandwidth
+# 100, -ad 1024), all at RES x RES with -ps 1 (every pixel traced).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/.." && pwd)"
+out="${1:-out/gather-bench}"
+RES="${RES:-128}"
+AD="${AD:-128}"
+mkdir -p "$out"
+if [ "${BUILD:-1}" != 0 ]; then
+    cargo build --release -p radphoton-tools --manifest-path "$root/Cargo.toml"
+fi
+bin="$root/target/release"
+cd "$out"
+view="-vf $root/examples/cornell/view.vf"
+common="$view -x $RES -y $RES -ps 1 -aa 0 -as 0 -n 2"
+
+echo "# $(date -u)  $(uptime)"
+"$bin/oconv" "$root/examples/cornell/cornell.rad" > cornell.oct
+
+maps() { # name global caustic [extra mkpmap options]
+    local name=$1 g=$2 c=$3; shift 3
+    if [ ! -f "$name.gpm" ]; then
+        /usr/bin/time -f "mkpmap $name: %e s" "$bin/mkpmap" -fo+ -n 2 "$@" \
+            -apg "$name.gpm" "$g" -apc "$name.cpm" "$c" cornell.oct
+    fi
+}
+maps ref 1m 1m -apr 99
+maps p50k 50k 50k
+maps p200k 200k 200k
+maps p1m 1m 1m
+if [ ! -f pre.gpm ]; then
+    /usr/bin/time -f "mkpmap precomputed: %e s" "$bin/mkpmap" -fo+ -n 2 \
+        -app pre.gpm 1m 50 -apc pre.cpm 1m cornell.oct
+fi
+[ -f p1m-zstd.gpm ] || "$bin/pmaptool" reencode --zstd 3 p1m.gpm p1m-zstd.gpm
+[ -f p1m-zstd.cpm ] || "$bin/pmaptool" reencode --zstd 3 p1m.cpm p1m-zstd.cpm
+ls -l ./*.gpm ./*.cpm
+
+if [ ! -f ref.hdr ]; then
+    /usr/bin/time -f "reference: %e s" "$bin/rpict" $common -ab 1 -ad 1024 \
+        -ap ref.gpm 100 -ap ref.cpm 100 -o ref.hdr cornell.oct
+fi
+"$bin/pvalue" -h -H -d -b ref.hdr > ref.txt
+
+# One table row: label, then rpict options.
+row() {
+    local label=$1; shift
+    local start end
+    start=$(date +%s.%N)
+    "$bin/rpict" $common -ab 1 -ad "$AD" -t 100000 "$@" -o run.hdr cornell.oct 2> run.err
+    end=$(date +%s.%N)
+    "$bin/pvalue" -h -H -d -b run.hdr > run.txt
+    local err
+    err=$(paste run.txt ref.txt | awk '{d=$1-$2; ss+=d*d; a+=$1; b+=$2; n++}
+        END {printf "%.2f %% | %+.2f %%", 100*sqrt(ss/n)/(b/n), 100*(a-b)/b}')
+    local stats
+    stats=$(grep -E "photons/estimate|cache" run.err | sed 's/^rpict: //' | tr '\n' ';' || true)
+    printf "| %s | %.1f s | %s | %s |\n" "$label" "$(echo "$end - $start" | bc)" "$err" "$stats"
+}
+
+echo
+echo "| run ($RES x $RES, -ab 1 -ad $AD) | time | RMS error | mean error | statistics |"
+echo "|---|---|---|---|---|"
+row "50k + 50k, bandwidth 50" -ap p50k.gpm 50 -ap p50k.cpm 50
+row "200k + 200k, bandwidth 50" -ap p200k.gpm 50 -ap p200k.cpm 50
+row "1M + 1M, bandwidth 50" -ap p1m.gpm 50 -ap p1m.cpm 50
+row "1M + 1M, bandwidth 20" -ap p1m.gpm 20 -ap p1m.cpm 20
+row "1M + 1M, bandwidth 200" -ap p1m.gpm 200 -ap p1m.cpm 200
+row "1M + 1M, bias compensation 20..200" -ap p1m.gpm 20 200 -ap p1m.cpm 20 200
+row "precomputed 1M (bw 50) + caustic 1M" -app pre.gpm -ap pre.cpm 50
+row "1M + 1M, bw 50, -apgt 1 -apct 1" -ap p1m.gpm 50 -ap p1m.cpm 50 -apgt 1 -apct 1
+row "1M + 1M, bw 50, -apgt 10 -apct 10" -ap p1m.gpm 50 -ap p1m.cpm 50 -apgt 10 -apct 10
+row "1M + 1M zstd, cache 1 MiB" -ap p1m-zstd.gpm 50 -ap p1m-zstd.cpm 50 -aC 1mb
+row "1M + 1M zstd, cache 8 MiB" -ap p1m-zstd.gpm 50 -ap p1m-zstd.cpm 50 -aC 8mb
+row "1M + 1M zstd, cache 64 MiB" -ap p1m-zstd.gpm 50 -ap p1m-zstd.cpm 50 -aC 64mb
+row "1M + 1M raw, -aC 1mb (raw maps are read in place)" -ap p1m.gpm 50 -ap p1m.cpm 50 -aC 1mb
+row "Classic, no photon maps (no caustics)"
+
+if [ "${ANCHOR:-0}" = 1 ]; then
+    echo
+    echo "# speed anchor $(date -u)  $(uptime)"
+    /usr/bin/time -f "anchor 512x512 -ab 1 -ad 512 -as 0 -aa 0, bandwidth 50: %e s (user %U s)" \
+        "$bin/rpict" $view -x 512 -y 512 -ab 1 -ad 512 -as 0 -aa 0 -n 2 -t 60 \
+        -ap p1m.gpm 50 -ap p1m.cpm 50 -o anchor.hdr cornell.oct
+fi
