@@ -146,7 +146,7 @@ pub fn plan(scale: Scale) -> Vec<Sweep> {
         sweeps.push(Sweep {
             knob: "precompute-bandwidth",
             title: "bandwidth of the precomputed irradiance (mkpmap -app map n k, -apP 0.25)",
-            scenes: furnaces.clone(),
+            scenes: names(&["furnace50"]),
             steps: [10u32, 25, 50, 100, 200, 400]
                 .iter()
                 .map(|&k| {
@@ -205,14 +205,13 @@ pub fn plan(scale: Scale) -> Vec<Sweep> {
         sweeps.push(Sweep {
             knob: "gather",
             title: "direct visualisation (-ab -1) or final gather (-ab 1 -ad n)",
-            scenes: furnaces.clone(),
+            scenes: names(&["furnace30", "furnace80"]),
             steps: [
                 "-ab -1",
                 "-ab 1 -ad 16",
                 "-ab 1 -ad 64",
-                "-ab 1 -ad 256",
+                "-ab 1 -ad 16 -dt 0",
                 "-ab 1 -ad 64 -dt 0",
-                "-ab 1 -ad 256 -dt 0",
             ]
             .iter()
             .map(|&g| {

@@ -26,13 +26,13 @@ struct Cli {
     /// The CI subset: small maps, two steps per knob, two seeds.
     #[arg(long)]
     quick: bool,
-    /// Seeds per step (mkpmap -apr); default 4, or 2 with --quick.
+    /// Seeds per step (mkpmap -apr); default 3, or 2 with --quick.
     #[arg(long)]
     seeds: Option<u64>,
     /// Where the CSV, Markdown and SVG files go.
     #[arg(long, default_value = "docs/bench")]
     out: PathBuf,
-    /// Sensor rays per scene (default 2000, or 200 with --quick).
+    /// Sensor rays per scene (default 1000, or 200 with --quick).
     #[arg(long)]
     sensors: Option<usize>,
     /// Work folder for scenes and maps (default: a fresh folder under the system's temp).
@@ -89,7 +89,7 @@ fn main() -> std::process::ExitCode {
 fn body() -> Result<()> {
     let cli = Cli::parse();
     let scale = if cli.quick { Scale::Quick } else { Scale::Full };
-    let seeds: Vec<u64> = (1..=cli.seeds.unwrap_or(if cli.quick { 2 } else { 4 })).collect();
+    let seeds: Vec<u64> = (1..=cli.seeds.unwrap_or(if cli.quick { 2 } else { 3 })).collect();
     let runner = match &cli.bin_dir {
         Some(d) => Runner::new(d.clone()),
         None => Runner::beside(&std::env::current_exe().context("cannot find pmapbench itself")?)?,
@@ -108,7 +108,7 @@ fn body() -> Result<()> {
     let load_before = shell_line("uptime", &[]);
     let clock = Instant::now();
 
-    let scenes: Vec<_> = suite::all(cli.sensors.unwrap_or(if cli.quick { 200 } else { 2000 }))
+    let scenes: Vec<_> = suite::all(cli.sensors.unwrap_or(if cli.quick { 200 } else { 1000 }))
         .into_iter()
         .filter(|s| wanted_scene(&s.name))
         .collect();
