@@ -11,6 +11,7 @@ mod mkpmap;
 mod modifiers;
 mod oconv;
 mod picture_tools;
+mod pmapbench;
 mod rcalc;
 mod render_core;
 mod renderer_features;
