@@ -6,9 +6,10 @@
 //! RADIANCE (`-aa 0`). Beyond `-ab` bounces, or when every sample falls below the weight
 //! limit, the ambient value `-av` stands in.
 //!
-//! Not yet supported: the irradiance cache (`-aa -ar`), ambient super-sampling `-as`
-//! (accepted, no effect: the stratified estimate is used as is) and the `-aw` running
-//! average (the `-av` value is used unweighted).
+//! Ambient super-sampling (`-as`) is in `supersample.rs`.
+//!
+//! Not yet supported: the irradiance cache (`-aa -ar`) and the `-aw` running average (the
+//! `-av` value is used unweighted).
 
 use super::trace::{RayState, Tracer};
 use crate::geom::Hit;
@@ -48,6 +49,12 @@ impl Tracer {
         let child_weight = st.weight * coef / (nt * np) as f64;
         let mut sum = Rgb::BLACK;
         let mut taken = 0usize;
+        let mut strata = super::supersample::Strata {
+            nt,
+            np,
+            values: vec![Rgb::BLACK; nt * np],
+            child_weight,
+        };
         for i in 0..nt {
             for j in 0..np {
                 let Some(scale) = self.admit(st.level + 1, child_weight, rng) else {
@@ -65,12 +72,19 @@ impl Tracer {
                 };
                 let (v, _) = self.radiance(hit.spawn_ray(dir), &child, rng);
                 sum += v * scale;
+                strata.values[i * np + j] = v * scale;
                 taken += 1;
             }
         }
         if taken == 0 {
             // Every sample fell below the weight limit: RADIANCE falls back on -av.
             return ambient_value;
+        }
+        // -as: extra samples where the divisions differ most (supersample.rs), scaled by
+        // the ray's weight as the divisions are.
+        let extra = (a.super_samples.max(0) as f64 * w + rng.gen::<f64>()) as usize;
+        if self.ambient_super_sample(hit, lobe, st, &mut strata, extra, rng) > 0 {
+            sum = strata.values.iter().fold(Rgb::BLACK, |s, v| s + *v);
         }
         sum / (nt * np) as f64
     }

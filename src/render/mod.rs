@@ -8,12 +8,12 @@
 //! * [`rtrace`]: the `rtrace` loop (rays from a stream, results in input order).
 //! * [`rpict`]: the `rpict` loop (a view's pixels with adaptive sampling, rows top down).
 //! * [`analytic`]: a closed-form tracer for testing and benchmarking the drivers.
-//!
 //! * `relay`: virtual sources through planar mirrors (`-dr`, `-dp`).
+//! * `supersample`: ambient super-sampling (`-as`).
 //!
-//! Not yet supported by [`Tracer`]: virtual sources through prisms, the global participating medium (`-me -ma -mg
-//! -ms`), patterns and textures (see [`crate::world`]), the irradiance cache (`-aa -ar`),
-//! ambient super-sampling (`-as`) and the `-aw` average.
+//! Not yet supported by [`Tracer`]: virtual sources through prisms, the global
+//! participating medium (`-me -ma -mg -ms`), patterns and textures (see
+//! [`crate::world`]), the irradiance cache (`-aa -ar`) and the `-aw` average.
 
 mod ambient;
 pub mod analytic;
@@ -22,6 +22,7 @@ pub mod params;
 mod relay;
 pub mod rpict;
 pub mod rtrace;
+mod supersample;
 pub mod trace;
 pub mod tracer;
 

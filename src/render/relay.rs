@@ -213,7 +213,13 @@ impl Tracer {
         v: &VirtualSource,
     ) -> Rgb {
         let mut legs: Vec<Leg> = Vec::with_capacity(v.path.len() + 1);
-        if !v.unfold(&relays.mirrors, hit.point, sample.dir, sample.dist, &mut legs) {
+        if !v.unfold(
+            &relays.mirrors,
+            hit.point,
+            sample.dir,
+            sample.dist,
+            &mut legs,
+        ) {
             return Rgb::BLACK;
         }
         let root = &self.world().sources[v.root];
@@ -224,10 +230,11 @@ impl Tracer {
                 Some(m) => {
                     let ray = from.spawn_ray(leg.dir);
                     // Stop short of the relay: it is known to be there (unfold found it).
-                    let reach = leg.length - crate::geom::ray::offset_distance(
-                        ray.origin + leg.dir * leg.length,
-                        m.radius,
-                    ) * 4.0;
+                    let reach = leg.length
+                        - crate::geom::ray::offset_distance(
+                            ray.origin + leg.dir * leg.length,
+                            m.radius,
+                        ) * 4.0;
                     match self.leg_transmission(ray, reach.max(0.0), None, root) {
                         Some(t) => trans *= t,
                         None => return Rgb::BLACK,
@@ -445,9 +452,15 @@ mod tests {
         let w = scene(0.5, "");
         let t = tracer(w, 1);
         let p = DVec3::new(3.0, 0.0, 2.0);
-        close(down(&t, p), sphere_e(10.0, 1.0 / 10f64.sqrt()), 2e-3, "off the mirror");
+        close(
+            down(&t, p),
+            sphere_e(10.0, 1.0 / 10f64.sqrt()),
+            2e-3,
+            "off the mirror",
+        );
         let q = DVec3::new(0.5, 0.0, 2.0);
-        let both = sphere_e(1.25, 1.0 / 1.25f64.sqrt()) + RHO * sphere_e(9.25, 3.0 / 9.25f64.sqrt());
+        let both =
+            sphere_e(1.25, 1.0 / 1.25f64.sqrt()) + RHO * sphere_e(9.25, 3.0 / 9.25f64.sqrt());
         close(down(&t, q), both, 2e-3, "on the mirror");
     }
 
@@ -456,17 +469,25 @@ mod tests {
         // An opaque disc at z = 0.5 (radius 0.2) hides the bulb from the mirror's middle,
         // not from a point above the bulb: at (0.1, 0, 2), whose reflection point is at
         // x = 0.025, only the direct light remains.
-        let disc = "void plastic black 0 0 5 0 0 0 0 0\nblack ring shade 0 0 8 0 0 0.5 0 0 1 0 0.2\n";
+        let disc =
+            "void plastic black 0 0 5 0 0 0 0 0\nblack ring shade 0 0 8 0 0 0.5 0 0 1 0 0.2\n";
         let t = tracer(scene(50.0, disc), 1);
         assert_eq!(t.virtual_source_count(), 1, "partly visible: kept");
         let p = DVec3::new(0.1, 0.0, 2.0);
-        close(down(&t, p), sphere_e(1.01, 1.0 / 1.01f64.sqrt()), 2e-3, "blocked image");
+        close(
+            down(&t, p),
+            sphere_e(1.01, 1.0 / 1.01f64.sqrt()),
+            2e-3,
+            "blocked image",
+        );
         // Farther out the path passes the disc: direct plus image.
         let q = DVec3::new(1.5, 0.0, 2.0);
-        let both = sphere_e(3.25, 1.0 / 3.25f64.sqrt()) + RHO * sphere_e(11.25, 3.0 / 11.25f64.sqrt());
+        let both =
+            sphere_e(3.25, 1.0 / 3.25f64.sqrt()) + RHO * sphere_e(11.25, 3.0 / 11.25f64.sqrt());
         close(down(&t, q), both, 2e-3, "passing the disc");
         // A wide shade hides the bulb from the whole mirror: the pretest drops the image.
-        let wide = "void plastic black 0 0 5 0 0 0 0 0\nblack ring shade 0 0 8 0 0 0.5 0 0 1 0 60\n";
+        let wide =
+            "void plastic black 0 0 5 0 0 0 0 0\nblack ring shade 0 0 8 0 0 0.5 0 0 1 0 60\n";
         let t = tracer(scene(50.0, wide), 1);
         assert_eq!(t.virtual_source_count(), 0, "hidden: dropped by -dp");
     }

@@ -348,9 +348,10 @@ fn shape_disc(shape: &SourceShape) -> (DVec3, f64) {
         }
         SourceShape::Sphere { centre, radius } => (*centre, *radius),
         SourceShape::Ring { centre, outer, .. } => (*centre, *outer),
-        SourceShape::Cylinder { length, radius, .. } => {
-            (shape.centre(), (0.25 * length * length + radius * radius).sqrt())
-        }
+        SourceShape::Cylinder { length, radius, .. } => (
+            shape.centre(),
+            (0.25 * length * length + radius * radius).sqrt(),
+        ),
         SourceShape::Distant { .. } => (shape.centre(), 0.0),
     }
 }

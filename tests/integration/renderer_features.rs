@@ -146,7 +146,10 @@ fn assert_row(pic: &Picture, cols: &[usize], want: &[f64], what: &str) {
     for ((c, g), w) in cols.iter().zip(&got).zip(want) {
         // RGBE keeps 8 bits of mantissa and reads back at the middle of its step (1/256
         // relative); 0 stays 0.
-        assert!((g - w).abs() <= w / 128.0 + 1e-9, "{what}: column {c}: got {g}, want {w} (row {got:?})");
+        assert!(
+            (g - w).abs() <= w / 128.0 + 1e-9,
+            "{what}: column {c}: got {g}, want {w} (row {got:?})"
+        );
     }
 }
 
@@ -189,7 +192,12 @@ fn clipping_is_a_sphere_for_fisheyes_and_a_cylinder_for_panoramas() {
     // Column 8: 43.6 degrees, the near wall 6.9 away; column 12: 21.8 degrees, 5.4 away;
     // column 2: 76 degrees.
     let pic = walls(&["-vta", "-vh", "180", "-vv", "180", "-va", "6"]);
-    assert_row(&pic, &[8, 12, 16, 20, 24], &[0.0, 1.0, 1.0, 1.0, 0.0], "-vta -va 6");
+    assert_row(
+        &pic,
+        &[8, 12, 16, 20, 24],
+        &[0.0, 1.0, 1.0, 1.0, 0.0],
+        "-vta -va 6",
+    );
     // The fore sphere of radius 6: past the wall up to 33.6 degrees off axis; at column 2
     // the ray starts 6 cos(76) = 1.45 ahead and meets the near wall.
     let pic = walls(&["-vta", "-vh", "180", "-vv", "180", "-vo", "6"]);
@@ -197,10 +205,20 @@ fn clipping_is_a_sphere_for_fisheyes_and_a_cylinder_for_panoramas() {
     // Hemispherical, 180 degrees: sin(theta) = 2 |(c + 0.5)/33 - 0.5|; column 4: 46.6
     // degrees (7.3 away), column 10: 21.8 degrees.
     let pic = walls(&["-vth", "-vh", "180", "-vv", "180", "-va", "6"]);
-    assert_row(&pic, &[4, 10, 16, 22, 28], &[0.0, 1.0, 1.0, 1.0, 0.0], "-vth -va 6");
+    assert_row(
+        &pic,
+        &[4, 10, 16, 22, 28],
+        &[0.0, 1.0, 1.0, 1.0, 0.0],
+        "-vth -va 6",
+    );
     // Cylindrical panorama, 180 degrees across: column 8 looks 43.6 degrees aside.
     let pic = walls(&["-vtc", "-vh", "180", "-vv", "40", "-va", "6"]);
-    assert_row(&pic, &[8, 12, 16, 20, 24], &[0.0, 1.0, 1.0, 1.0, 0.0], "-vtc -va 6");
+    assert_row(
+        &pic,
+        &[8, 12, 16, 20, 24],
+        &[0.0, 1.0, 1.0, 1.0, 0.0],
+        "-vtc -va 6",
+    );
     // Planisphere (stereographic): the centre sees the wall at 5.
     let pic = walls(&["-vts", "-vh", "120", "-vv", "120", "-va", "6"]);
     assert_row(&pic, &[16], &[1.0], "-vts -va 6");
@@ -215,8 +233,8 @@ fn aft_plane_hides_the_sky_and_what_lies_past_invisible_surfaces() {
     let sky = "void glow skyglow 0 0 4 3 3 3 0\nskyglow source sky 0 0 4 0 1 0 360\n";
     let (dir, _) = scene_octree(sky);
     let view = [
-        "-vp", "0", "0", "0", "-vd", "0", "1", "0", "-vu", "0", "0", "1", "-vh", "60", "-vv",
-        "60", "-x", "9", "-y", "9", "-ps", "1", "-ab", "0",
+        "-vp", "0", "0", "0", "-vd", "0", "1", "0", "-vu", "0", "0", "1", "-vh", "60", "-vv", "60",
+        "-x", "9", "-y", "9", "-ps", "1", "-ab", "0",
     ];
     for (aft, want) in [(None, 3.0), (Some("100"), 0.0)] {
         let mut args = view.to_vec();
@@ -227,7 +245,10 @@ fn aft_plane_hides_the_sky_and_what_lies_past_invisible_surfaces() {
         run(RPICT, &args, b"", dir.path());
         let pic = Picture::read(dir.path().join("sky.hdr")).unwrap();
         let v = pic.pixel(4, 4)[0] as f64;
-        assert!((v - want).abs() <= want / 128.0, "-va {aft:?}: got {v}, want {want}");
+        assert!(
+            (v - want).abs() <= want / 128.0,
+            "-va {aft:?}: got {v}, want {want}"
+        );
     }
     // With -bv- a plastic wall at 3 whose back faces us lets view rays through: with the
     // aft plane at 4 they then find nothing before it (black), at 6 the near wall.
@@ -242,6 +263,9 @@ fn aft_plane_hides_the_sky_and_what_lies_past_invisible_surfaces() {
         run(RPICT, &args, b"", dir.path());
         let pic = Picture::read(dir.path().join("back.hdr")).unwrap();
         let v = pic.pixel(4, 4)[0] as f64;
-        assert!((v - want).abs() <= want / 128.0, "-bv- -va {aft}: got {v}, want {want}");
+        assert!(
+            (v - want).abs() <= want / 128.0,
+            "-bv- -va {aft}: got {v}, want {want}"
+        );
     }
 }
