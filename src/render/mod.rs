@@ -10,6 +10,7 @@
 //! * [`analytic`]: a closed-form tracer for testing and benchmarking the drivers.
 //! * `relay`: virtual sources through planar mirrors (`-dr`, `-dp`).
 //! * `supersample`: ambient super-sampling (`-as`).
+//! * `mirrored`: the mirrored/unmirrored split of `rtrace -o r x R X`.
 //!
 //! Not yet supported by [`Tracer`]: virtual sources through prisms, the global
 //! participating medium (`-me -ma -mg -ms`), patterns and textures (see
@@ -18,6 +19,7 @@
 mod ambient;
 pub mod analytic;
 mod direct;
+mod mirrored;
 pub mod params;
 mod relay;
 pub mod rpict;
@@ -31,4 +33,4 @@ mod tests;
 
 pub use params::RenderParams;
 pub use trace::Tracer;
-pub use tracer::{HitSummary, RayResult, RayTracer, TraceRequest};
+pub use tracer::{HitSummary, MirrorSplit, RayResult, RayTracer, TraceRequest};

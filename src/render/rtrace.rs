@@ -9,7 +9,7 @@
 //! thread count. A zero direction writes an empty record and (as RADIANCE does) flushes the
 //! output; `-x`/`-y` set the flush interval and the number of records to read.
 
-use super::tracer::{HitSummary, RayResult, RayTracer, TraceRequest};
+use super::tracer::{HitSummary, MirrorSplit, RayResult, RayTracer, TraceRequest};
 use crate::geom::Ray;
 use crate::material::Rgb;
 use crate::picture::cfmt::format_e;
@@ -174,6 +174,14 @@ pub enum OutputField {
     Modifier,
     /// `M`: material name.
     Material,
+    /// `r`: mirrored value contribution.
+    Mirrored,
+    /// `x`: unmirrored value contribution.
+    Unmirrored,
+    /// `R`: mirrored ray length.
+    MirroredLength,
+    /// `X`: unmirrored ray length.
+    UnmirroredLength,
     /// `~`: a tilde and a tab.
     Tilde,
 }
@@ -199,7 +207,10 @@ impl OutputField {
             'm' => Modifier,
             'M' => Material,
             '~' => Tilde,
-            'r' | 'x' | 'R' | 'X' => return Err(RtraceError::UnsupportedOutput(c)),
+            'r' => Mirrored,
+            'x' => Unmirrored,
+            'R' => MirroredLength,
+            'X' => UnmirroredLength,
             't' | 'T' => return Err(RtraceError::TraceMode(c)),
             c => return Err(RtraceError::UnknownOutput(c)),
         })
@@ -224,6 +235,10 @@ impl OutputField {
             Surface => "surface",
             Modifier => "modifier",
             Material => "material",
+            Mirrored => "mirrored",
+            Unmirrored => "unmirrored",
+            MirroredLength => "mirrored_length",
+            UnmirroredLength => "unmirrored_length",
             Tilde => "tilde",
         }
     }
@@ -254,6 +269,14 @@ impl OutputSpec {
         self.fields
             .iter()
             .any(|f| !matches!(f, OutputField::Origin | OutputField::Direction))
+    }
+
+    /// True when `r x R X` are asked for.
+    fn needs_mirror_split(&self) -> bool {
+        self.fields.iter().any(|f| {
+            use OutputField::*;
+            matches!(f, Mirrored | Unmirrored | MirroredLength | UnmirroredLength)
+        })
     }
 }
 
@@ -537,6 +560,8 @@ pub struct Record {
     pub origin: DVec3,
     pub direction: DVec3,
     pub result: RayResult,
+    /// The mirrored split, when `-o` asks for `r x R X` (`None`: nothing mirrored).
+    pub mirrored: Option<MirrorSplit>,
 }
 
 fn compute(tracer: &dyn RayTracer, opts: &RtraceOptions, p: &Pending) -> Record {
@@ -573,6 +598,11 @@ fn compute(tracer: &dyn RayTracer, opts: &RtraceOptions, p: &Pending) -> Record 
                 }),
                 effective_length: SENSOR_DISTANCE,
             },
+            // As RADIANCE's rayirrad: nothing mirrored, the sensor ray's length unmirrored.
+            mirrored: Some(MirrorSplit {
+                unmirrored_length: SENSOR_DISTANCE,
+                ..MirrorSplit::default()
+            }),
         };
     }
     let result = if opts.spec.needs_trace() || opts.output == OutputFormat::Color {
@@ -580,10 +610,16 @@ fn compute(tracer: &dyn RayTracer, opts: &RtraceOptions, p: &Pending) -> Record 
     } else {
         RayResult::default()
     };
+    let mirrored = if opts.spec.needs_mirror_split() {
+        tracer.mirror_split(&Ray::new(ray.origin, dir), &request)
+    } else {
+        None
+    };
     Record {
         origin: ray.origin,
         direction: dir,
         result,
+        mirrored,
     }
 }
 
@@ -604,6 +640,8 @@ pub fn format_record(record: &Record, opts: &RtraceOptions, out: &mut Vec<u8>) {
             _ => "*".to_string(),
         }
     };
+    let split = record.mirrored.unwrap_or_default();
+    let huge = |x: f64| if x.is_finite() { x } else { FHUGE };
     for field in &opts.spec.fields {
         use OutputField::*;
         match field {
@@ -640,6 +678,17 @@ pub fn format_record(record: &Record, opts: &RtraceOptions, out: &mut Vec<u8>) {
             Surface => put_word(out, &name(|h| &h.surface)),
             Modifier => put_word(out, &name(|h| &h.modifier)),
             Material => put_word(out, &name(|h| &h.material)),
+            Mirrored => put_reals(out, opts.output, &rgb(split.mirrored)),
+            Unmirrored => put_reals(out, opts.output, &rgb(r.value - split.mirrored)),
+            MirroredLength => put_reals(out, opts.output, &[huge(split.mirrored_length)]),
+            UnmirroredLength => {
+                // Tracers that cannot split report the first hit's distance unmirrored.
+                let x = match record.mirrored {
+                    Some(s) => s.unmirrored_length,
+                    None => hit.map_or(f64::INFINITY, |h| h.distance),
+                };
+                put_reals(out, opts.output, &[huge(x)])
+            }
             Tilde => put_word(out, "~"),
         }
     }

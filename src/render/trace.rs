@@ -10,7 +10,7 @@
 //! item, so results do not depend on threads.
 
 use super::params::RenderParams;
-use super::tracer::{HitSummary, RayResult, RayTracer, TraceRequest};
+use super::tracer::{HitSummary, MirrorSplit, RayResult, RayTracer, TraceRequest};
 use crate::geom::{Hit, IndexChain, MaterialRef, Ray};
 use crate::material::{
     ClipAction, ClipSet, Material, Medium, Normal, Rgb, Shade, ShadeParams, ShadingFrame, SpawnKind,
@@ -53,7 +53,7 @@ pub(crate) struct RayState {
 }
 
 impl RayState {
-    fn primary(irradiance: bool) -> RayState {
+    pub(crate) fn primary(irradiance: bool) -> RayState {
         RayState {
             level: 0,
             weight: 1.0,
@@ -146,6 +146,10 @@ impl Tracer {
 
     pub(crate) fn seed(&self) -> u64 {
         self.seed
+    }
+
+    pub(crate) fn shade_params(&self) -> &ShadeParams {
+        &self.shade_params
     }
 
     /// The seed of every random stream (default 0).
@@ -262,7 +266,7 @@ impl Tracer {
     /// A ray that leaves the scene: the distant source in its direction, as RADIANCE's
     /// `sourcehit` picks it (the first light-source `source` containing the direction that
     /// is a direct source, else the last such glow).
-    fn escape(&self, dir: DVec3, st: &RayState) -> Rgb {
+    pub(crate) fn escape(&self, dir: DVec3, st: &RayState) -> Rgb {
         let mut found: Option<&crate::material::Emitter> = None;
         for s in self.world.geometry.sources() {
             if !s.contains_direction(dir) {
@@ -506,6 +510,10 @@ impl RayTracer for Tracer {
             hit: self.summary(ray).filter(|h| h.distance < aft),
             effective_length,
         }
+    }
+
+    fn mirror_split(&self, ray: &Ray, request: &TraceRequest) -> Option<MirrorSplit> {
+        Some(self.mirror_split_of(ray, request))
     }
 
     fn irradiance(&self, point: DVec3, normal: DVec3, request: &TraceRequest) -> Rgb {

@@ -40,6 +40,28 @@ pub struct HitSummary {
     pub material: String,
 }
 
+/// RADIANCE's split of a ray's value into what came by mirror reflection and the rest
+/// (`rtrace -o r x R X`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MirrorSplit {
+    /// The mirrored contribution (`r`); the unmirrored one (`x`) is the value minus it.
+    pub mirrored: Rgb,
+    /// Mirrored ray length (`R`): infinite when nothing is mirrored.
+    pub mirrored_length: f64,
+    /// Unmirrored ray length (`X`): infinite when the ray hits nothing.
+    pub unmirrored_length: f64,
+}
+
+impl Default for MirrorSplit {
+    fn default() -> Self {
+        MirrorSplit {
+            mirrored: Rgb::BLACK,
+            mirrored_length: f64::INFINITY,
+            unmirrored_length: f64::INFINITY,
+        }
+    }
+}
+
 /// How a ray is to be evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TraceRequest {
@@ -68,6 +90,12 @@ pub trait RayTracer: Sync {
                 effective_length: f64::INFINITY,
             },
         }
+    }
+
+    /// The mirrored part of a primary ray's value and the two lengths (`rtrace -o r x R
+    /// X`); `None` from tracers that cannot tell (nothing is then mirrored).
+    fn mirror_split(&self, _ray: &Ray, _request: &TraceRequest) -> Option<MirrorSplit> {
+        None
     }
 
     /// Irradiance arriving at `point` from the hemisphere around unit `normal`, as `rtrace

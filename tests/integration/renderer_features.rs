@@ -269,3 +269,51 @@ fn aft_plane_hides_the_sky_and_what_lies_past_invisible_surfaces() {
         );
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// rtrace -o r x R X: a half-silvered view of a glowing wall.
+
+/// A mirror (reflectance 0.5) at x = 2 facing -x and a glowing wall (radiance 4) at x = -3
+/// facing +x.
+const MIRROR_ROOM: &str = "\
+void mirror half 0 0 3 .5 .5 .5
+half polygon glass_wall 0 0 12 2 -10 -10 2 -10 10 2 10 10 2 10 -10
+void glow bright 0 0 4 4 4 4 0
+bright polygon wall 0 0 12 -3 -10 -10 -3 10 -10 -3 10 10 -3 -10 10
+";
+
+#[test]
+fn mirrored_and_unmirrored_values_and_lengths() {
+    let (dir, _) = scene_octree(MIRROR_ROOM);
+    let rays = "0 0 0 1 0 0\n0 0 0 -1 0 0\n0 0 0 0 0 1\n";
+    let out = run(
+        RTRACE,
+        &["-h", "-ab", "0", "-ovrxRXL", "scene.oct"],
+        rays.as_bytes(),
+        dir.path(),
+    );
+    let got = numbers(&out);
+    let fhuge = 1e10;
+    // v r x R X L. Into the mirror: everything is mirrored; the mirrored length runs on
+    // past the flat mirror to the wall (2 + 5); the unmirrored one stops at the mirror.
+    let want: [Vec<f64>; 3] = [
+        vec![2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 0.0, 0.0, 0.0, 7.0, 2.0, 2.0],
+        // At the wall: nothing mirrored, R is FHUGE, X the distance.
+        vec![4.0, 4.0, 4.0, 0.0, 0.0, 0.0, 4.0, 4.0, 4.0, fhuge, 3.0, 3.0],
+        // A miss: nothing, both lengths FHUGE.
+        vec![
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, fhuge, fhuge, fhuge,
+        ],
+    ];
+    assert_eq!(got.len(), 3);
+    for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+        assert_eq!(g.len(), w.len(), "ray {k}: {g:?}");
+        for (i, (a, b)) in g.iter().zip(w).enumerate() {
+            // %e keeps 7 significant digits.
+            assert!(
+                (a - b).abs() <= 1e-6 * b.abs().max(1.0),
+                "ray {k} field {i}: {g:?} vs {w:?}"
+            );
+        }
+    }
+}

@@ -183,10 +183,17 @@ fn color_output_needs_value_only() {
 
 #[test]
 fn unsupported_letters_are_named() {
-    assert!(matches!(
-        OutputSpec::parse("vr"),
-        Err(RtraceError::UnsupportedOutput('r'))
-    ));
+    let spec = OutputSpec::parse("vrxRX").unwrap();
+    assert_eq!(
+        spec.fields,
+        [
+            OutputField::Value,
+            OutputField::Mirrored,
+            OutputField::Unmirrored,
+            OutputField::MirroredLength,
+            OutputField::UnmirroredLength
+        ]
+    );
     assert!(matches!(
         OutputSpec::parse("~t"),
         Err(RtraceError::TraceMode('t'))

@@ -6,7 +6,7 @@
 //! at the point, facing the direction), `-i` (irradiance at the surface hit), `-h` (header,
 //! on by default), `-x`/`-y` (flush interval and record count), `-n` threads, `-ld-`, the
 //! rendering options of rpict, and `-defaults`. Results come out in input order.
-//! Not yet supported: trace output (`-o...t/T`), `r x R X` values, `-ld+`, `-te/-ti`.
+//! Not yet supported: trace output (`-o...t/T`), `-ld+`, `-te/-ti`.
 
 use anyhow::{bail, Context, Result};
 use radphoton::render::rtrace::{self, InputFormat, OutputFormat, OutputSpec, RtraceOptions};
