@@ -77,7 +77,6 @@ fn option_errors_are_clear() {
     );
     fails_with(rtrace(&[], b"", d), "missing octree argument");
     fails_with(rtrace(&["-fq", "scene.oct"], b"", d), "-fq");
-    fails_with(rtrace(&["-ovr", "scene.oct"], b"", d), "not yet supported");
     fails_with(rtrace(&["-ovt", "scene.oct"], b"", d), "trace output");
     fails_with(rtrace(&["-ab", "two", "scene.oct"], b"", d), "-ab");
     fails_with(

@@ -50,7 +50,13 @@ pub fn load_tracer(
             report::warn(program, w);
         }
     }
-    Ok(Box::new(Tracer::new(Arc::new(world), params.clone())))
+    let tracer = Tracer::new(Arc::new(world), params.clone());
+    if !quiet {
+        for w in tracer.relay_warnings() {
+            report::warn(program, w);
+        }
+    }
+    Ok(Box::new(tracer))
 }
 
 /// The information header of an octree file, one entry a line (with its `#?RADIANCE`
