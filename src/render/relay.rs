@@ -413,7 +413,7 @@ mod tests {
             irradiance_at_hit: false,
             sample_index: 0,
         };
-        t.irradiance(p, -DVec3::Z, &req).r as f64
+        t.irradiance(p, -DVec3::Z, &req).r
     }
 
     fn sphere_e(d2: f64, cos: f64) -> f64 {

@@ -235,7 +235,7 @@ mod tests {
                     irradiance_at_hit: false,
                     sample_index: i,
                 };
-                t.irradiance(DVec3::ZERO, DVec3::Z, &req).r as f64
+                t.irradiance(DVec3::ZERO, DVec3::Z, &req).r
             })
             .collect();
         let m = v.iter().sum::<f64>() / n as f64;
