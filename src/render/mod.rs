@@ -9,23 +9,25 @@
 //! * [`rpict`]: the `rpict` loop (a view's pixels with adaptive sampling, rows top down).
 //! * [`medium`]: participating media (`-me -ma -mg -ms`, `mist`) along ray segments.
 //! * [`analytic`]: a closed-form tracer for testing and benchmarking the drivers.
-//!
 //! * `relay`: virtual sources through planar mirrors (`-dr`, `-dp`).
 //! * `patterned`: patterns, textures and mixtures applied at hits.
+//! * `supersample`: ambient super-sampling (`-as`).
+//! * `mirrored`: the mirrored/unmirrored split of `rtrace -o r x R X`.
 //!
 //! Not yet supported by [`Tracer`]: virtual sources through prisms, the irradiance cache
-//! (`-aa -ar`),
-//! ambient super-sampling (`-as`) and the `-aw` average.
+//! (`-aa -ar`) and the `-aw` average.
 
 mod ambient;
 pub mod analytic;
 mod direct;
 pub mod medium;
+mod mirrored;
 pub mod params;
 mod patterned;
 mod relay;
 pub mod rpict;
 pub mod rtrace;
+mod supersample;
 pub mod trace;
 pub mod tracer;
 
@@ -34,4 +36,4 @@ mod tests;
 
 pub use params::RenderParams;
 pub use trace::Tracer;
-pub use tracer::{HitSummary, RayResult, RayTracer, TraceRequest};
+pub use tracer::{HitSummary, MirrorSplit, RayResult, RayTracer, TraceRequest};

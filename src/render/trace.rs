@@ -11,7 +11,7 @@
 
 use super::medium::{MediumState, Segment};
 use super::params::RenderParams;
-use super::tracer::{HitSummary, RayResult, RayTracer, TraceRequest};
+use super::tracer::{HitSummary, MirrorSplit, RayResult, RayTracer, TraceRequest};
 use crate::geom::{Hit, IndexChain, MaterialRef, Ray};
 use crate::material::{
     ClipAction, ClipSet, Material, Medium, Normal, Rgb, Shade, ShadeParams, ShadingFrame, SpawnKind,
@@ -56,7 +56,7 @@ pub(crate) struct RayState {
 }
 
 impl RayState {
-    fn primary(irradiance: bool, medium: &super::params::MediumParams) -> RayState {
+    pub(crate) fn primary(irradiance: bool, medium: &super::params::MediumParams) -> RayState {
         RayState {
             level: 0,
             weight: 1.0,
@@ -164,6 +164,10 @@ impl Tracer {
     /// The photon maps the tracer gathers from, if any.
     pub fn photon_maps(&self) -> Option<&Arc<crate::gather::PhotonMaps>> {
         self.photon_maps.as_ref()
+    }
+
+    pub(crate) fn shade_params(&self) -> &ShadeParams {
+        &self.shade_params
     }
 
     /// The seed of every random stream (default 0).
@@ -313,7 +317,7 @@ impl Tracer {
     /// A ray that leaves the scene: the distant source in its direction, as RADIANCE's
     /// `sourcehit` picks it (the first light-source `source` containing the direction that
     /// is a direct source, else the last such glow).
-    fn escape(&self, dir: DVec3, st: &RayState) -> Rgb {
+    pub(crate) fn escape(&self, dir: DVec3, st: &RayState) -> Rgb {
         let mut found: Option<&crate::material::Emitter> = None;
         let mut found_prim = None;
         for s in self.world.geometry.sources() {
@@ -573,6 +577,10 @@ impl RayTracer for Tracer {
             hit: self.summary(ray).filter(|h| h.distance < aft),
             effective_length,
         }
+    }
+
+    fn mirror_split(&self, ray: &Ray, request: &TraceRequest) -> Option<MirrorSplit> {
+        Some(self.mirror_split_of(ray, request))
     }
 
     fn irradiance(&self, point: DVec3, normal: DVec3, request: &TraceRequest) -> Rgb {

@@ -110,6 +110,11 @@ pub fn load_renderer(
         }
     }
     let mut tracer = Tracer::new(Arc::new(world), params);
+    if !quiet {
+        for w in tracer.relay_warnings() {
+            report::warn(program, w);
+        }
+    }
     if let Some(m) = &photon_maps {
         tracer = tracer.with_photon_maps(m.clone());
     }
