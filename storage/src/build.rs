@@ -16,8 +16,9 @@
 //!    `block_photons`, compressed in parallel batches and written to a spill file; the
 //!    index and tree are built from the block bounds (memory: ~200 bytes per block).
 //! 5. The final file is assembled beside the destination and renamed into place. The spill
-//!    directory is a temporary directory removed on drop, on error and on panic; a program
-//!    that wants the same on Ctrl-C must turn the signal into an orderly return.
+//!    directory is a temporary directory removed on drop, on error and on panic, and so is
+//!    the temporary map file; a program that exits on a signal without unwinding calls
+//!    [`crate::cleanup::remove_temporary_files`] first (both are registered there).
 //!
 //! Memory: `memory_budget` is split 1/8 to chunks in flight, 1/2 to the writers' runs and
 //! 1/4 to merge read buffers; each live sink holds another `chunk_photons × 48` bytes.
@@ -34,6 +35,7 @@ use rayon::prelude::*;
 
 use crate::block::{encode_block, Compression, EncodedBlock};
 use crate::checksum::checksum64;
+use crate::cleanup::Registered;
 use crate::codec::{dir_flags, rgbe_decode, rgbe_encode};
 use crate::error::{io_err, Error, Result};
 use crate::format::{assemble, IndexEntry, MapHeader, VERSION};
@@ -170,6 +172,8 @@ pub struct MapBuilder {
     shared: Option<Arc<SinkShared>>,
     writers: Vec<JoinHandle<Result<WriterOut>>>,
     spill: tempfile::TempDir,
+    /// Lists the spill directory in [`crate::cleanup`] while the build lives.
+    _registered: Registered,
 }
 
 /// An abandoned build stops its writers before the spill directory goes, so no run is
@@ -250,6 +254,7 @@ impl MapBuilder {
                 rejected: AtomicU64::new(0),
             })),
             writers,
+            _registered: Registered::new(spill.path()),
             spill,
         })
     }

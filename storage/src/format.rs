@@ -226,6 +226,59 @@ pub fn assemble(
     blocks: &mut File,
     blocks_len: u64,
 ) -> Result<()> {
+    let Sections {
+        head, meta, footer, ..
+    } = sections(header, index, blocks_len);
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".radphoton-map-")
+        .permissions(output_permissions())
+        .tempfile_in(dir)
+        .map_err(io_err(dir, "cannot create temporary map file"))?;
+    let tmp_path = tmp.path().to_path_buf();
+    let _registered = crate::cleanup::Registered::new(&tmp_path);
+    let mut write = |tmp: &mut tempfile::NamedTempFile| -> std::io::Result<()> {
+        let file = tmp.as_file_mut();
+        file.write_all(&head)?;
+        file.write_all(&meta)?;
+        std::io::Seek::seek(blocks, std::io::SeekFrom::Start(0))?;
+        let copied = std::io::copy(&mut std::io::Read::take(&mut *blocks, blocks_len), file)?;
+        if copied != blocks_len {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::UnexpectedEof,
+                "block spill file is short",
+            ));
+        }
+        file.write_all(&footer)?;
+        file.sync_all()
+    };
+    // On any error the temporary file is removed when `tmp` drops.
+    write(&mut tmp).map_err(io_err(&tmp_path, "cannot write temporary map file"))?;
+    tmp.persist(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        what: "cannot rename the finished map into place",
+        source: e.error,
+    })?;
+    Ok(())
+}
+
+/// The bytes of a map file around its blocks.
+struct Sections {
+    /// Text header and preamble.
+    head: Vec<u8>,
+    /// Tree nodes and block index.
+    meta: Vec<u8>,
+    footer: Vec<u8>,
+    /// Where the blocks start in the file.
+    #[cfg_attr(not(test), allow(dead_code))]
+    blocks_offset: u64,
+}
+
+/// Lays out a map of `index` over `blocks_len` bytes of blocks (64-bit offsets throughout).
+fn sections(header: &MapHeader, index: &[IndexEntry], blocks_len: u64) -> Sections {
     let nodes = build_tree(index);
     let mut head = text_header(header);
     let preamble_offset = head.len() as u64;
@@ -301,39 +354,12 @@ pub fn assemble(
     f.u64(checksum64(&digest));
     let footer_checksum = checksum64(&f.0);
     f.u64(footer_checksum);
-
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".radphoton-map-")
-        .permissions(output_permissions())
-        .tempfile_in(dir)
-        .map_err(io_err(dir, "cannot create temporary map file"))?;
-    let tmp_path = tmp.path().to_path_buf();
-    let mut write = |tmp: &mut tempfile::NamedTempFile| -> std::io::Result<()> {
-        let file = tmp.as_file_mut();
-        file.write_all(&head)?;
-        file.write_all(&meta.0)?;
-        std::io::Seek::seek(blocks, std::io::SeekFrom::Start(0))?;
-        let copied = std::io::copy(&mut std::io::Read::take(&mut *blocks, blocks_len), file)?;
-        if copied != blocks_len {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::UnexpectedEof,
-                "block spill file is short",
-            ));
-        }
-        file.write_all(&f.0)?;
-        file.sync_all()
-    };
-    write(&mut tmp).map_err(io_err(&tmp_path, "cannot write temporary map file"))?;
-    tmp.persist(path).map_err(|e| Error::Io {
-        path: path.to_path_buf(),
-        what: "cannot rename the finished map into place",
-        source: e.error,
-    })?;
-    Ok(())
+    Sections {
+        head,
+        meta: meta.0,
+        footer: f.0,
+        blocks_offset,
+    }
 }
 
 /// A parsed and checked map file (everything but the blocks' own checksums).
@@ -614,4 +640,132 @@ fn output_permissions() -> std::fs::Permissions {
     // radphoton targets Unix (its machines are Linux).
     use std::os::unix::fs::PermissionsExt;
     std::fs::Permissions::from_mode(0o666)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::block::encode_block;
+    use crate::codec::{dir_flags, rgbe_encode};
+    use crate::spill::SpillRec;
+    use crate::{CacheOptions, Neighbours, PhotonMap};
+    use std::io::{Seek, SeekFrom};
+
+    /// A map of 2³² + 100 photons whose last block lies beyond byte 2³² of the blocks: 256
+    /// index entries claim 2²⁴ photons each (their bytes are a sparse hole, far from the
+    /// query), the last is a real block. Counts, offsets and the tree are 64-bit clean if the
+    /// header adds up and a query finds the real block's photons.
+    #[test]
+    fn counts_and_offsets_beyond_32_bits() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("huge.gpm");
+        let (group, big) = (32usize, 1u32 << 24);
+        let recs: Vec<SpillRec> = (0..100)
+            .map(|i| SpillRec {
+                key: i,
+                pos: [i as f64 * 0.01, 0.5, 0.25],
+                flux: rgbe_encode([1.0, 2.0, 3.0]),
+                dir_flags: dir_flags([0.0, 0.0, 1.0], 0),
+                source: i as u16,
+            })
+            .collect();
+        let real = encode_block(
+            &recs,
+            group,
+            Compression::Zstd {
+                level: 1,
+                shuffle: true,
+            },
+        )
+        .unwrap();
+        let hole = [0u8; 64];
+        let mut index: Vec<IndexEntry> = (0..256u64)
+            .map(|i| IndexEntry {
+                offset: i * 64,
+                stored_len: 64,
+                payload_len: payload_len(big as usize, group) as u32,
+                count: big,
+                checksum: checksum64(&hole),
+                frame: Frame::default(),
+                min: [1e6 + i as f64; 3],
+                max: [1e6 + i as f64 + 0.5; 3],
+            })
+            .collect();
+        let real_offset = (1u64 << 32) + 12_345;
+        index.push(IndexEntry {
+            offset: real_offset,
+            stored_len: real.stored.len() as u32,
+            payload_len: real.payload_len as u32,
+            count: real.count as u32,
+            checksum: checksum64(&real.stored),
+            frame: real.frame,
+            min: real.min,
+            max: real.max,
+        });
+        let count = 256 * big as u64 + 100;
+        let blocks_len = real_offset + real.stored.len() as u64;
+        let header = MapHeader {
+            kind: MapKind::Global,
+            command_line: "synthetic".into(),
+            photon_count: count,
+            block_count: index.len(),
+            block_photons: big,
+            group_photons: group as u32,
+            compression: Compression::Zstd {
+                level: 1,
+                shuffle: true,
+            },
+            average_flux: [1.0, 2.0, 3.0],
+            bounds_min: [0.0; 3],
+            bounds_max: [1e6 + 256.0; 3],
+            centre_of_gravity: [0.0; 3],
+            mean_distance: 0.0,
+            format_version: VERSION,
+            file_len: 0,
+            blocks_len,
+        };
+        let s = sections(&header, &index, blocks_len);
+        let mut f = File::create(&path).unwrap();
+        f.write_all(&s.head).unwrap();
+        f.write_all(&s.meta).unwrap();
+        let end = s.blocks_offset + blocks_len;
+        // A sparse file: only the real block and the footer are written.
+        f.set_len(end).unwrap();
+        {
+            use std::os::unix::fs::MetadataExt;
+            let allocated = f.metadata().unwrap().blocks() * 512;
+            if allocated > 1 << 30 {
+                drop(f);
+                std::fs::remove_file(&path).unwrap();
+                eprintln!("skipped: this file system does not make sparse files");
+                return;
+            }
+        }
+        f.seek(SeekFrom::Start(s.blocks_offset + real_offset))
+            .unwrap();
+        f.write_all(&real.stored).unwrap();
+        f.write_all(&s.footer).unwrap();
+        drop(f);
+
+        let map = PhotonMap::open(&path, CacheOptions::default()).unwrap();
+        assert_eq!(map.len(), count);
+        assert!(map.len() > u32::MAX as u64);
+        assert_eq!(map.block_count(), 257);
+        assert_eq!(map.header().file_len, end + FOOTER_BYTES as u64);
+        let mut out = Neighbours::new();
+        map.knn([0.5, 0.5, 0.25], 3, 1.0, |_| true, &mut out)
+            .unwrap();
+        let found: Vec<u16> = out.iter().map(|n| n.photon.source).collect();
+        assert_eq!(found.len(), 3);
+        let mut sorted = found.clone();
+        sorted.sort();
+        assert_eq!(sorted, vec![49, 50, 51], "{found:?}");
+        assert!(out.iter().all(|n| n.photon.flux == [1.0, 2.0, 3.0]));
+        // A claimed block whose bytes are a hole is an error, not a panic.
+        let e = map
+            .knn([1e6 + 3.2; 3], 1, 1.0, |_| true, &mut out)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("block 3 does not decompress"), "{e}");
+    }
 }

@@ -40,6 +40,7 @@ pub mod block;
 pub mod build;
 pub mod cache;
 pub mod checksum;
+pub mod cleanup;
 pub mod codec;
 pub mod error;
 pub mod format;

@@ -489,7 +489,8 @@ impl PhotonMap {
             // Nearest first; ties in distance by place in the map, so the order is a
             // property of the map, not of the traversal.
             // Non-negative distances order as their bits.
-            c.heap.sort_unstable_by_key(|&(d2, block, i)| (d2.to_bits(), block, i));
+            c.heap
+                .sort_unstable_by_key(|&(d2, block, i)| (d2.to_bits(), block, i));
             for &(dist2, block, i) in c.heap.iter() {
                 let b = block as usize;
                 let fetched;
