@@ -196,8 +196,9 @@ fn main() {
             let st = out.stats();
             let per = |v: u64| v as f64 / st.queries.max(1) as f64;
             println!(
-                "per query: {:.2} blocks, {:.1} groups, {:.1} photons admitted",
+                "per query: {:.2} blocks entered, {:.2} fetched, {:.1} groups, {:.1} photons admitted",
                 per(st.blocks),
+                per(st.fetched),
                 per(st.groups),
                 per(st.admitted)
             );

@@ -15,7 +15,9 @@
 //! sources (19 bytes per photon, the fields of [`PackedPhoton`]). A query's distance loop
 //! reads three dense coordinate arrays.
 //!
-//! Compressed blocks with `shuffle` are transformed before zstd: in each group the sorted
+//! A compressed block stores its tree uncompressed, then one zstd frame of the groups, so a
+//! query prunes inside a block from the mapped file and decompresses (through the cache)
+//! only blocks where it reaches a group. With `shuffle` the groups are transformed first: in each group the sorted
 //! axis is stored as differences from the previous photon (the first from the group's
 //! lower bound) and the other two axes relative to the group's lower bound, so their high
 //! bytes are mostly zero; then every byte of the 19 is gathered into its own plane over
@@ -121,6 +123,11 @@ pub fn payload_len(count: usize, group: usize) -> usize {
     tree_nodes(count, group) * GROUP_BYTES + count * RECORD_BYTES
 }
 
+/// Bytes of the in-block tree of `count` photons in groups of `group`.
+pub fn tree_bytes(count: usize, group: usize) -> usize {
+    tree_nodes(count, group) * GROUP_BYTES
+}
+
 /// Nodes of the in-block tree of `count` photons in groups of `group`.
 pub fn tree_nodes(count: usize, group: usize) -> usize {
     (2 * count.div_ceil(group)).saturating_sub(1)
@@ -185,13 +192,22 @@ pub fn encode_block(
     let stored = match compression {
         Compression::Raw => payload,
         Compression::Zstd { level, shuffle } => {
+            let tree = tree_bytes(recs.len(), group);
+            let (nodes, groups) = payload.split_at(tree);
+            let transformed;
             let input = if shuffle {
-                transform(&payload, recs.len(), group)
+                let nodes: &[GroupBounds] = bytemuck::cast_slice(nodes);
+                transformed = transform(nodes, groups, recs.len(), group);
+                &transformed[..]
             } else {
-                payload
+                groups
             };
-            zstd::bulk::compress(&input, level)
-                .map_err(|e| Error::InvalidArgument(format!("zstd level {level}: {e}")))?
+            let mut stored = nodes.to_vec();
+            stored.extend_from_slice(
+                &zstd::bulk::compress(input, level)
+                    .map_err(|e| Error::InvalidArgument(format!("zstd level {level}: {e}")))?,
+            );
+            stored
         }
     };
     Ok(EncodedBlock {
@@ -236,15 +252,15 @@ fn leaf_nodes(groups: usize) -> Vec<u32> {
     out
 }
 
-/// The delta-coded, byte-plane shuffled form of a payload (see the module doc).
-fn transform(payload: &[u8], count: usize, group: usize) -> Vec<u8> {
-    let mut out = vec![0u8; payload.len()];
-    let Some(view) = BlockView::new(payload, count, group) else {
-        return payload.to_vec();
+/// The delta-coded, byte-plane shuffled form of a block's groups (see the module doc).
+fn transform(nodes: &[GroupBounds], groups: &[u8], count: usize, group: usize) -> Vec<u8> {
+    let view = BlockView {
+        nodes,
+        data: groups,
+        count,
+        group,
     };
-    let tree = view.nodes.len() * GROUP_BYTES;
-    out[..tree].copy_from_slice(&payload[..tree]);
-    let planes = &mut out[tree..];
+    let mut planes = vec![0u8; groups.len()];
     let leaves = leaf_nodes(view.groups());
     for (g, &leaf) in leaves.iter().enumerate() {
         let bounds = &view.nodes[leaf as usize];
@@ -274,19 +290,22 @@ fn transform(payload: &[u8], count: usize, group: usize) -> Vec<u8> {
             }
         }
     }
-    out
+    planes
 }
 
-/// Undoes [`transform`]; `None` when the length does not match.
-pub fn untransform(stream: &[u8], count: usize, group: usize) -> Option<Vec<u8>> {
-    if group == 0 || stream.len() != payload_len(count, group) {
+/// Undoes [`transform`]: the groups of a block with tree `nodes`; `None` when the
+/// lengths do not match.
+pub fn untransform(
+    nodes: &[GroupBounds],
+    planes: &[u8],
+    count: usize,
+    group: usize,
+) -> Option<Vec<u8>> {
+    if group == 0 || planes.len() != count * RECORD_BYTES || nodes.len() != tree_nodes(count, group)
+    {
         return None;
     }
-    let tree = tree_nodes(count, group) * GROUP_BYTES;
-    let nodes: &[GroupBounds] = bytemuck::try_cast_slice(&stream[..tree]).ok()?;
-    let planes = &stream[tree..];
-    let mut out = Vec::with_capacity(stream.len());
-    out.extend_from_slice(&stream[..tree]);
+    let mut out = Vec::with_capacity(planes.len());
     let mut members = Vec::with_capacity(group);
     for (g, &leaf) in leaf_nodes(count.div_ceil(group)).iter().enumerate() {
         let bounds = nodes.get(leaf as usize)?;
@@ -382,10 +401,27 @@ impl<'a> BlockView<'a> {
         if group == 0 || payload.len() != payload_len(count, group) {
             return None;
         }
-        let (g, data) = payload.split_at(tree_nodes(count, group) * GROUP_BYTES);
+        let (tree, groups) = payload.split_at(tree_bytes(count, group));
+        BlockView::from_parts(tree, groups, count, group)
+    }
+
+    /// The view of a block's tree and groups held apart; `None` when the lengths do not
+    /// match.
+    pub fn from_parts(
+        tree: &'a [u8],
+        groups: &'a [u8],
+        count: usize,
+        group: usize,
+    ) -> Option<BlockView<'a>> {
+        if group == 0
+            || tree.len() != tree_bytes(count, group)
+            || groups.len() != count * RECORD_BYTES
+        {
+            return None;
+        }
         Some(BlockView {
-            nodes: bytemuck::try_cast_slice(g).ok()?,
-            data,
+            nodes: bytemuck::try_cast_slice(tree).ok()?,
+            data: groups,
             count,
             group,
         })

@@ -40,7 +40,7 @@ use std::fs::File;
 use std::io::Write;
 use std::path::Path;
 
-use crate::block::{payload_len, Compression};
+use crate::block::{payload_len, tree_bytes, Compression};
 use crate::checksum::checksum64;
 use crate::codec::Frame;
 use crate::error::{io_err, Error, Result};
@@ -582,6 +582,7 @@ pub fn parse(path: &Path, b: &[u8]) -> Result<Parsed> {
             || e.count > block_photons
             || e.payload_len as usize != payload_len(e.count as usize, group_photons as usize)
             || (compression == Compression::Raw && e.stored_len != e.payload_len)
+            || (e.stored_len as usize) < tree_bytes(e.count as usize, group_photons as usize)
         {
             return Err(corrupt(format!(
                 "block {i} has an inconsistent index entry"
@@ -659,7 +660,7 @@ mod tests {
     fn counts_and_offsets_beyond_32_bits() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("huge.gpm");
-        let (group, big) = (32usize, 1u32 << 24);
+        let (group, big) = (4096usize, 1u32 << 24);
         let recs: Vec<SpillRec> = (0..100)
             .map(|i| SpillRec {
                 key: i,
@@ -678,20 +679,25 @@ mod tests {
             },
         )
         .unwrap();
-        let hole = [0u8; 64];
+        // Each claimed block is its (zero) tree and 64 zero bytes of "zstd frame".
+        let hole = vec![0u8; tree_bytes(big as usize, group) + 64];
         let mut index: Vec<IndexEntry> = (0..256u64)
             .map(|i| IndexEntry {
-                offset: i * 64,
-                stored_len: 64,
+                offset: i * hole.len() as u64,
+                stored_len: hole.len() as u32,
                 payload_len: payload_len(big as usize, group) as u32,
                 count: big,
                 checksum: checksum64(&hole),
-                frame: Frame::default(),
+                frame: Frame {
+                    min: [1e6 + i as f64; 3],
+                    scale: [0.0; 3],
+                },
                 min: [1e6 + i as f64; 3],
                 max: [1e6 + i as f64 + 0.5; 3],
             })
             .collect();
         let real_offset = (1u64 << 32) + 12_345;
+        assert!(256 * hole.len() as u64 <= real_offset);
         index.push(IndexEntry {
             offset: real_offset,
             stored_len: real.stored.len() as u32,

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use memmap2::Mmap;
 use zstd::bulk::Decompressor;
 
-use crate::block::{untransform, BlockView, Compression};
+use crate::block::{tree_bytes, untransform, BlockView, Compression, GroupBounds};
 use crate::cache::{BlockCache, CacheOptions, CacheStats};
 use crate::checksum::checksum64;
 use crate::error::{io_err, Error, Result};
@@ -156,10 +156,11 @@ impl PhotonMap {
         })
     }
 
+    /// Decompresses block `block`'s groups (after checking its checksum).
     fn decompress(&self, block: usize) -> Result<Vec<u8>> {
         let e = &self.index[block];
-        let stored = self.stored(block);
-        if checksum64(stored) != e.checksum {
+        let whole = self.stored(block);
+        if checksum64(whole) != e.checksum {
             return Err(Error::ChecksumMismatch {
                 path: self.path.clone(),
                 part: format!("block {block}"),
@@ -170,7 +171,10 @@ impl PhotonMap {
             block,
             detail,
         };
-        let len = e.payload_len as usize;
+        let (count, group) = (e.count as usize, self.header.group_photons as usize);
+        let tree = tree_bytes(count, group);
+        let stored = &whole[tree..];
+        let len = e.payload_len as usize - tree;
         let shuffled = matches!(
             self.header.compression,
             Compression::Zstd { shuffle: true, .. }
@@ -206,15 +210,20 @@ impl PhotonMap {
             if !shuffled {
                 return Ok(std::mem::take(out));
             }
-            untransform(out, e.count as usize, self.header.group_photons as usize)
+            let nodes: &[GroupBounds] = bytemuck::try_cast_slice(&whole[..tree])
+                .map_err(|_| fail("the block's tree is misaligned".into()))?;
+            untransform(nodes, out, count, group)
                 .ok_or_else(|| fail("the block's layout does not match its index entry".into()))
         })
     }
 
-    /// A block's payload (zero-copy for raw maps, through the cache otherwise).
+    /// A block's photon groups, field by field (zero-copy for raw maps, decompressed
+    /// through the cache otherwise).
     pub fn block_bytes(&self, block: usize) -> Result<BlockBytes<'_>> {
         match self.header.compression {
-            Compression::Raw => Ok(BlockBytes::Mapped(self.stored(block))),
+            Compression::Raw => Ok(BlockBytes::Mapped(
+                &self.stored(block)[self.tree_len(block)..],
+            )),
             Compression::Zstd { .. } => Ok(BlockBytes::Cached(
                 self.cache
                     .get_or_load(block as u32, || self.decompress(block))?,
@@ -222,14 +231,36 @@ impl PhotonMap {
         }
     }
 
-    pub(crate) fn view<'b>(&self, block: usize, bytes: &'b [u8]) -> Result<BlockView<'b>> {
-        let e = &self.index[block];
-        BlockView::new(bytes, e.count as usize, self.header.group_photons as usize).ok_or_else(
-            || Error::Corrupt {
-                path: self.path.clone(),
-                detail: format!("block {block} has the wrong size"),
-            },
+    fn tree_len(&self, block: usize) -> usize {
+        tree_bytes(
+            self.index[block].count as usize,
+            self.header.group_photons as usize,
         )
+    }
+
+    /// A block's tree, read from the mapped file (stored uncompressed in every encoding).
+    pub(crate) fn block_tree(&self, block: usize) -> Result<&[GroupBounds]> {
+        bytemuck::try_cast_slice(&self.stored(block)[..self.tree_len(block)]).map_err(|_| {
+            Error::Corrupt {
+                path: self.path.clone(),
+                detail: format!("block {block}'s tree is misaligned"),
+            }
+        })
+    }
+
+    /// The view of block `block` with its groups `groups` (from [`Self::block_bytes`]).
+    pub(crate) fn view<'b>(&'b self, block: usize, groups: &'b [u8]) -> Result<BlockView<'b>> {
+        let e = &self.index[block];
+        BlockView::from_parts(
+            &self.stored(block)[..self.tree_len(block)],
+            groups,
+            e.count as usize,
+            self.header.group_photons as usize,
+        )
+        .ok_or_else(|| Error::Corrupt {
+            path: self.path.clone(),
+            detail: format!("block {block} has the wrong size"),
+        })
     }
 
     /// Decodes block `block`'s photons into `out` (cleared first), in stored order.

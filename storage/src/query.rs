@@ -1,9 +1,12 @@
 //! Gathering: k nearest photons within a radius, and all photons within a radius.
 //!
 //! Both search best first over one priority queue that holds nodes of the block tree and
-//! of the blocks' own group trees alike: from the nearest entry they descend to a leaf
-//! along the nearer child, queueing the farther one, and stop when the nearest queued
-//! entry lies beyond the current search radius (the k-th distance once k photons are held).
+//! of the blocks' own group trees alike: from the nearest entry they descend along the
+//! nearer child, queueing the farther one, for as long as nothing queued is nearer, and
+//! stop when the nearest queued entry lies beyond the current search radius (the k-th
+//! distance once k photons are held). Groups are thus searched in order of their boxes'
+//! distance whatever block they are in, and the block trees are read from the mapped file,
+//! so a compressed block is decompressed only when one of its groups is among the nearest.
 //! Block boxes overlap (a block is a Morton range), so a per-block depth-first search would
 //! fill the heap from whichever block comes first; best first, the groups of neighbouring
 //! blocks are visited in one distance order (on 1e6 room photons: 140 instead of 255
@@ -41,8 +44,11 @@ pub struct Neighbours {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct QueryStats {
     pub queries: u64,
-    /// Blocks whose photons were reached.
+    /// Blocks whose trees were entered.
     pub blocks: u64,
+    /// Block payloads fetched (zero-copy for raw maps, from the cache otherwise); a block
+    /// is fetched again when a query keeps more than a few open.
+    pub fetched: u64,
     /// Groups whose photons were distance-tested.
     pub groups: u64,
     /// Photons within the search bound when tested (offered to the filter).
@@ -331,7 +337,7 @@ impl PhotonMap {
                 g1: 0,
             },
         );
-        while let Some(mut e) = queue_pop(queue) {
+        'search: while let Some(mut e) = queue_pop(queue) {
             if !c.admits(e.d2) {
                 // The queue's nearest is out of reach, and so is everything behind it.
                 break;
@@ -372,6 +378,11 @@ impl PhotonMap {
                         node: near,
                         ..e
                     };
+                    if queue.first().is_some_and(|t| t.d2 < e.d2) {
+                        // Something queued is nearer: go on from there.
+                        queue_push(queue, e);
+                        continue 'search;
+                    }
                 }
                 let node = &self.nodes[e.node as usize];
                 if node.block_count != 1 || !c.admits(e.d2) {
@@ -390,27 +401,16 @@ impl PhotonMap {
                 stats.blocks += 1;
             }
             let b = e.block as usize;
-            let slot = match open.iter().position(|o| o.0 == e.block) {
-                Some(i) => i,
-                None => {
-                    let i = next_open;
-                    next_open = (next_open + 1) % OPEN_BLOCKS;
-                    open[i] = (e.block, Some(self.block_bytes(b)?));
-                    i
-                }
-            };
-            let bytes = match &open[slot].1 {
-                Some(bytes) => bytes,
-                None => continue,
-            };
-            let view = self.view(b, bytes)?;
+            // The tree is read from the mapped file in every encoding: blocks are
+            // decompressed only where a group is reached.
+            let nodes = self.block_tree(b)?;
             let frame = &self.index[b].frame;
             // Down the group tree along the nearer child to a group.
             while e.g1 - e.g0 > 1 {
                 let gl = e.g0 + left_groups((e.g1 - e.g0) as usize) as u32;
                 let (l, r) = (e.node + 1, e.node + 2 * (gl - e.g0));
-                let (llo, lhi) = view.nodes[l as usize].world_box(frame);
-                let (rlo, rhi) = view.nodes[r as usize].world_box(frame);
+                let (llo, lhi) = nodes[l as usize].world_box(frame);
+                let (rlo, rhi) = nodes[r as usize].world_box(frame);
                 let dl = box_dist2(&llo, &lhi, &at);
                 let dr = box_dist2(&rlo, &rhi, &at);
                 let left = Entry {
@@ -439,11 +439,31 @@ impl PhotonMap {
                 if !c.admits(e.d2) {
                     break;
                 }
+                if queue.first().is_some_and(|t| t.d2 < e.d2) {
+                    // Groups are searched in one distance order across blocks, so a block
+                    // is fetched only for a group among the nearest.
+                    queue_push(queue, e);
+                    continue 'search;
+                }
             }
             if e.g1 - e.g0 != 1 || !c.admits(e.d2) {
                 continue;
             }
             stats.groups += 1;
+            let slot = match open.iter().position(|o| o.0 == e.block) {
+                Some(i) => i,
+                None => {
+                    let i = next_open;
+                    next_open = (next_open + 1) % OPEN_BLOCKS;
+                    open[i] = (e.block, Some(self.block_bytes(b)?));
+                    stats.fetched += 1;
+                    i
+                }
+            };
+            let Some(bytes) = &open[slot].1 else {
+                continue;
+            };
+            let view = self.view(b, bytes)?;
             let gv = view.group(e.g0 as usize);
             for c0 in (0..gv.len()).step_by(CHUNK) {
                 let c1 = (c0 + CHUNK).min(gv.len());
