@@ -132,15 +132,24 @@ fn pool(threads: usize) -> rayon::ThreadPool {
         .expect("pool")
 }
 
+/// Peak RSS, and the current RSS split into anonymous memory (heap, cache) and mapped
+/// file pages (which the kernel may drop under pressure).
 fn vm_hwm() -> String {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM"))
-                .map(|l| l.split_whitespace().nth(1).unwrap_or("?").to_string() + " kB")
-        })
-        .unwrap_or_default()
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let field = |name: &str| {
+        status
+            .lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .unwrap_or("?")
+            .to_string()
+    };
+    format!(
+        "{} kB (now RssAnon {} kB, RssFile {} kB)",
+        field("VmHWM"),
+        field("RssAnon"),
+        field("RssFile")
+    )
 }
 
 fn main() {

@@ -315,15 +315,15 @@ pub fn untransform(
         for at in g * group..((g + 1) * group).min(count) {
             let byte = |plane: usize| planes[plane * count + at];
             let mut p = PackedPhoton::zeroed();
-            for a in 0..3 {
+            for (a, (q, base)) in p.q.iter_mut().zip(lo).enumerate() {
                 let d = u24([byte(3 * a), byte(3 * a + 1), byte(3 * a + 2)]);
                 let v = if a == axis {
                     prev = prev.wrapping_add(d) & Q_LIMIT;
                     prev
                 } else {
-                    lo[a].wrapping_add(d) & Q_LIMIT
+                    base.wrapping_add(d) & Q_LIMIT
                 };
-                p.q[a] = u24_bytes(v);
+                *q = u24_bytes(v);
             }
             p.flux = [9, 10, 11, 12].map(byte);
             p.dir_flags = [13, 14, 15, 16].map(byte);

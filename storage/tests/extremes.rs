@@ -198,8 +198,8 @@ fn precision_at_every_scene_scale() {
             let mut worst = 0.0f64;
             for p in decoded(&map) {
                 let orig = photons[p.source as usize].pos;
-                for a in 0..3 {
-                    worst = worst.max((p.pos[a] - orig[a]).abs());
+                for (got, want) in p.pos.iter().zip(orig) {
+                    worst = worst.max((got - want).abs());
                 }
             }
             assert!(
