@@ -1,12 +1,15 @@
 //! A bounded, concurrent cache of decompressed blocks, shared by all query threads.
 //!
 //! Sharded mutex-protected maps with least-recently-used eviction by a global tick. The
-//! byte budget counts resident payloads; blocks a query is still reading stay alive through
-//! their `Arc` after eviction, so the true peak is the budget plus one block per thread.
+//! byte budget counts resident payloads over all shards (a shard holding more than its
+//! share is fine while the total fits: blocks do not hash evenly); an insertion that would
+//! exceed it evicts from its own shard (an empty shard still keeps one block, so the total
+//! may exceed the budget by one block per shard, at most 1/8 of it). Blocks a query is still reading stay alive through
+//! their `Arc` after eviction, so the true peak is the budget plus a few blocks per thread.
 //! Two threads missing the same block at once may both decompress it; one copy is kept.
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use crate::error::Result;
@@ -49,7 +52,9 @@ struct Shard {
 /// The cache.
 pub struct BlockCache {
     shards: Box<[Mutex<Shard>]>,
-    shard_budget: usize,
+    budget: usize,
+    /// Bytes resident over all shards.
+    total: AtomicUsize,
     tick: AtomicU64,
     hits: AtomicU64,
     misses: AtomicU64,
@@ -62,7 +67,8 @@ impl BlockCache {
         let shards = (budget / typical_block.max(1) / 8).clamp(1, 16);
         BlockCache {
             shards: (0..shards).map(|_| Mutex::new(Shard::default())).collect(),
-            shard_budget: budget / shards,
+            budget,
+            total: AtomicUsize::new(0),
             tick: AtomicU64::new(0),
             hits: AtomicU64::new(0),
             misses: AtomicU64::new(0),
@@ -89,22 +95,27 @@ impl BlockCache {
         }
         self.misses.fetch_add(1, Ordering::Relaxed);
         let data: Arc<[u8]> = load()?.into();
-        if data.len() > self.shard_budget {
+        if data.len() > self.budget {
             return Ok(data);
         }
         let mut shard = self.shard(block);
         if let Some(slot) = shard.slots.get(&block) {
             return Ok(slot.data.clone());
         }
-        while shard.bytes + data.len() > self.shard_budget {
+        while self.total.load(Ordering::Relaxed) + data.len() > self.budget {
             let Some((&victim, _)) = shard.slots.iter().min_by_key(|(_, s)| s.last_use) else {
+                // An empty shard still keeps one block, so no shard starves: the total
+                // exceeds the budget by at most a block per shard (shards are chosen so
+                // that is at most 1/8 of the budget).
                 break;
             };
             if let Some(s) = shard.slots.remove(&victim) {
                 shard.bytes -= s.data.len();
+                self.total.fetch_sub(s.data.len(), Ordering::Relaxed);
             }
         }
         shard.bytes += data.len();
+        self.total.fetch_add(data.len(), Ordering::Relaxed);
         shard.slots.insert(
             block,
             Slot {
