@@ -64,7 +64,7 @@ fn benches(c: &mut Criterion) {
         },
     );
     let raw = PhotonMap::open(&raw_path, CacheOptions::default()).unwrap();
-    let payload = N as usize * 23;
+    let payload = N as usize * 20;
     let z10 = PhotonMap::open(
         &z_path,
         CacheOptions {

@@ -508,3 +508,61 @@ impl<'a> GroupView<'a> {
         p
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::codec::{dir_flags, rgbe_encode};
+
+    fn recs(n: usize) -> Vec<SpillRec> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64;
+                SpillRec {
+                    key: i as u64,
+                    pos: [(t * 0.37).sin() * 3.0, (t * 0.11).cos(), (t * 0.05) % 1.0],
+                    flux: rgbe_encode([t as f32, 1.0, 0.5]),
+                    dir_flags: dir_flags([0.0, (t * 0.3).sin() as f32, 1.0], (i % 16) as u8),
+                    source: (i % 300) as u16,
+                }
+            })
+            .collect()
+    }
+
+    /// Every encoding stores the same payload: the transform and its inverse are exact,
+    /// including a last group shorter than the others, and the tree is stored uncompressed.
+    #[test]
+    fn zstd_transform_round_trips_to_the_raw_payload() {
+        for (n, group) in [(1, 8), (7, 8), (100, 8), (1000, 32), (1000, 1000)] {
+            let raw = encode_block(&recs(n), group, Compression::Raw).unwrap();
+            assert_eq!(raw.stored.len(), payload_len(n, group));
+            let tree = tree_bytes(n, group);
+            for shuffle in [false, true] {
+                let z =
+                    encode_block(&recs(n), group, Compression::Zstd { level: 3, shuffle }).unwrap();
+                assert_eq!(z.stored[..tree], raw.stored[..tree], "tree stored as is");
+                let groups = zstd::bulk::decompress(&z.stored[tree..], n * RECORD_BYTES).unwrap();
+                let groups = if shuffle {
+                    let nodes: &[GroupBounds] = bytemuck::cast_slice(&z.stored[..tree]);
+                    untransform(nodes, &groups, n, group).unwrap()
+                } else {
+                    groups
+                };
+                assert_eq!(
+                    groups,
+                    raw.stored[tree..],
+                    "n={n} group={group} shuffle={shuffle}"
+                );
+            }
+            // Photons inside a group are sorted along its widest axis.
+            let view = BlockView::new(&raw.stored, n, group).unwrap();
+            for (g, &leaf) in leaf_nodes(view.groups()).iter().enumerate() {
+                let axis = view.nodes[leaf as usize].sort_axis();
+                let gv = view.group(g);
+                assert!((1..gv.len()).all(|i| gv.quantised(i - 1)[axis] <= gv.quantised(i)[axis]));
+            }
+        }
+        // A stream of the wrong length is refused, not misread.
+        assert!(untransform(&[], &[0; 5], 1, 8).is_none());
+    }
+}
