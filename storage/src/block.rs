@@ -305,32 +305,41 @@ pub fn untransform(
     {
         return None;
     }
-    let mut out = Vec::with_capacity(planes.len());
-    let mut members = Vec::with_capacity(group);
+    // Written straight into each group's fields: planes are read sequentially.
+    let mut out = vec![0u8; planes.len()];
+    let plane = |p: usize| &planes[p * count..(p + 1) * count];
     for (g, &leaf) in leaf_nodes(count.div_ceil(group)).iter().enumerate() {
         let bounds = nodes.get(leaf as usize)?;
         let (lo, axis) = (bounds.q_lo(), bounds.sort_axis());
-        let mut prev = lo[axis];
-        members.clear();
-        for at in g * group..((g + 1) * group).min(count) {
-            let byte = |plane: usize| planes[plane * count + at];
-            let mut p = PackedPhoton::zeroed();
-            for (a, (q, base)) in p.q.iter_mut().zip(lo).enumerate() {
-                let d = u24([byte(3 * a), byte(3 * a + 1), byte(3 * a + 2)]);
+        let start = g * group;
+        let m = group.min(count - start);
+        let dst = &mut out[start * RECORD_BYTES..(start + m) * RECORD_BYTES];
+        for (a, base) in lo.into_iter().enumerate() {
+            let (b0, b1, b2) = (plane(3 * a), plane(3 * a + 1), plane(3 * a + 2));
+            let coords = &mut dst[3 * a * m..3 * (a + 1) * m];
+            let mut prev = base;
+            for (i, c) in coords.chunks_exact_mut(3).enumerate() {
+                let at = start + i;
+                let d = u24([b0[at], b1[at], b2[at]]);
                 let v = if a == axis {
                     prev = prev.wrapping_add(d) & Q_LIMIT;
                     prev
                 } else {
                     base.wrapping_add(d) & Q_LIMIT
                 };
-                *q = u24_bytes(v);
+                c.copy_from_slice(&u24_bytes(v));
             }
-            p.flux = [9, 10, 11, 12].map(byte);
-            p.dir_flags = [13, 14, 15, 16].map(byte);
-            p.source = [17, 18].map(byte);
-            members.push(p);
         }
-        write_group(&members, &mut out);
+        // Flux, direction+flags and source: bytes 9..19 of each record.
+        for (offset, width) in [(9usize, 4usize), (13, 4), (17, 2)] {
+            let field = &mut dst[offset * m..(offset + width) * m];
+            for j in 0..width {
+                let src = &plane(offset + j)[start..start + m];
+                for (i, &byte) in src.iter().enumerate() {
+                    field[width * i + j] = byte;
+                }
+            }
+        }
     }
     Some(out)
 }
