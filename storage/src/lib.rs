@@ -33,8 +33,9 @@
 //! # Ok::<(), radphoton_storage::Error>(())
 //! ```
 //!
-//! The file layout is documented in [`format`], the photon record in [`codec`], the build
-//! pipeline in [`build`].
+//! The file layout is documented in [`format`], the photon record in [`codec`], the block
+//! layout in [`block`], the build pipeline in [`build`], and what a program exiting on a
+//! signal must call to leave no temporary files in [`cleanup`].
 
 pub mod block;
 pub mod build;
