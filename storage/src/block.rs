@@ -15,7 +15,9 @@
 //! sources (19 bytes per photon, the fields of [`PackedPhoton`]). A query's distance loop
 //! reads three dense coordinate arrays.
 //!
-//! Compressed blocks with `shuffle` are transformed before zstd: in each group the sorted
+//! A compressed block stores its tree uncompressed, then one zstd frame of the groups, so a
+//! query prunes inside a block from the mapped file and decompresses (through the cache)
+//! only blocks where it reaches a group. With `shuffle` the groups are transformed first: in each group the sorted
 //! axis is stored as differences from the previous photon (the first from the group's
 //! lower bound) and the other two axes relative to the group's lower bound, so their high
 //! bytes are mostly zero; then every byte of the 19 is gathered into its own plane over
@@ -121,6 +123,11 @@ pub fn payload_len(count: usize, group: usize) -> usize {
     tree_nodes(count, group) * GROUP_BYTES + count * RECORD_BYTES
 }
 
+/// Bytes of the in-block tree of `count` photons in groups of `group`.
+pub fn tree_bytes(count: usize, group: usize) -> usize {
+    tree_nodes(count, group) * GROUP_BYTES
+}
+
 /// Nodes of the in-block tree of `count` photons in groups of `group`.
 pub fn tree_nodes(count: usize, group: usize) -> usize {
     (2 * count.div_ceil(group)).saturating_sub(1)
@@ -185,13 +192,22 @@ pub fn encode_block(
     let stored = match compression {
         Compression::Raw => payload,
         Compression::Zstd { level, shuffle } => {
+            let tree = tree_bytes(recs.len(), group);
+            let (nodes, groups) = payload.split_at(tree);
+            let transformed;
             let input = if shuffle {
-                transform(&payload, recs.len(), group)
+                let nodes: &[GroupBounds] = bytemuck::cast_slice(nodes);
+                transformed = transform(nodes, groups, recs.len(), group);
+                &transformed[..]
             } else {
-                payload
+                groups
             };
-            zstd::bulk::compress(&input, level)
-                .map_err(|e| Error::InvalidArgument(format!("zstd level {level}: {e}")))?
+            let mut stored = nodes.to_vec();
+            stored.extend_from_slice(
+                &zstd::bulk::compress(input, level)
+                    .map_err(|e| Error::InvalidArgument(format!("zstd level {level}: {e}")))?,
+            );
+            stored
         }
     };
     Ok(EncodedBlock {
@@ -236,15 +252,15 @@ fn leaf_nodes(groups: usize) -> Vec<u32> {
     out
 }
 
-/// The delta-coded, byte-plane shuffled form of a payload (see the module doc).
-fn transform(payload: &[u8], count: usize, group: usize) -> Vec<u8> {
-    let mut out = vec![0u8; payload.len()];
-    let Some(view) = BlockView::new(payload, count, group) else {
-        return payload.to_vec();
+/// The delta-coded, byte-plane shuffled form of a block's groups (see the module doc).
+fn transform(nodes: &[GroupBounds], groups: &[u8], count: usize, group: usize) -> Vec<u8> {
+    let view = BlockView {
+        nodes,
+        data: groups,
+        count,
+        group,
     };
-    let tree = view.nodes.len() * GROUP_BYTES;
-    out[..tree].copy_from_slice(&payload[..tree]);
-    let planes = &mut out[tree..];
+    let mut planes = vec![0u8; groups.len()];
     let leaves = leaf_nodes(view.groups());
     for (g, &leaf) in leaves.iter().enumerate() {
         let bounds = &view.nodes[leaf as usize];
@@ -274,44 +290,56 @@ fn transform(payload: &[u8], count: usize, group: usize) -> Vec<u8> {
             }
         }
     }
-    out
+    planes
 }
 
-/// Undoes [`transform`]; `None` when the length does not match.
-pub fn untransform(stream: &[u8], count: usize, group: usize) -> Option<Vec<u8>> {
-    if group == 0 || stream.len() != payload_len(count, group) {
+/// Undoes [`transform`]: the groups of a block with tree `nodes`; `None` when the
+/// lengths do not match.
+pub fn untransform(
+    nodes: &[GroupBounds],
+    planes: &[u8],
+    count: usize,
+    group: usize,
+) -> Option<Vec<u8>> {
+    if group == 0 || planes.len() != count * RECORD_BYTES || nodes.len() != tree_nodes(count, group)
+    {
         return None;
     }
-    let tree = tree_nodes(count, group) * GROUP_BYTES;
-    let nodes: &[GroupBounds] = bytemuck::try_cast_slice(&stream[..tree]).ok()?;
-    let planes = &stream[tree..];
-    let mut out = Vec::with_capacity(stream.len());
-    out.extend_from_slice(&stream[..tree]);
-    let mut members = Vec::with_capacity(group);
+    // Written straight into each group's fields: planes are read sequentially.
+    let mut out = vec![0u8; planes.len()];
+    let plane = |p: usize| &planes[p * count..(p + 1) * count];
     for (g, &leaf) in leaf_nodes(count.div_ceil(group)).iter().enumerate() {
         let bounds = nodes.get(leaf as usize)?;
         let (lo, axis) = (bounds.q_lo(), bounds.sort_axis());
-        let mut prev = lo[axis];
-        members.clear();
-        for at in g * group..((g + 1) * group).min(count) {
-            let byte = |plane: usize| planes[plane * count + at];
-            let mut p = PackedPhoton::zeroed();
-            for a in 0..3 {
-                let d = u24([byte(3 * a), byte(3 * a + 1), byte(3 * a + 2)]);
+        let start = g * group;
+        let m = group.min(count - start);
+        let dst = &mut out[start * RECORD_BYTES..(start + m) * RECORD_BYTES];
+        for (a, base) in lo.into_iter().enumerate() {
+            let (b0, b1, b2) = (plane(3 * a), plane(3 * a + 1), plane(3 * a + 2));
+            let coords = &mut dst[3 * a * m..3 * (a + 1) * m];
+            let mut prev = base;
+            for (i, c) in coords.chunks_exact_mut(3).enumerate() {
+                let at = start + i;
+                let d = u24([b0[at], b1[at], b2[at]]);
                 let v = if a == axis {
                     prev = prev.wrapping_add(d) & Q_LIMIT;
                     prev
                 } else {
-                    lo[a].wrapping_add(d) & Q_LIMIT
+                    base.wrapping_add(d) & Q_LIMIT
                 };
-                p.q[a] = u24_bytes(v);
+                c.copy_from_slice(&u24_bytes(v));
             }
-            p.flux = [9, 10, 11, 12].map(byte);
-            p.dir_flags = [13, 14, 15, 16].map(byte);
-            p.source = [17, 18].map(byte);
-            members.push(p);
         }
-        write_group(&members, &mut out);
+        // Flux, direction+flags and source: bytes 9..19 of each record.
+        for (offset, width) in [(9usize, 4usize), (13, 4), (17, 2)] {
+            let field = &mut dst[offset * m..(offset + width) * m];
+            for j in 0..width {
+                let src = &plane(offset + j)[start..start + m];
+                for (i, &byte) in src.iter().enumerate() {
+                    field[width * i + j] = byte;
+                }
+            }
+        }
     }
     Some(out)
 }
@@ -382,10 +410,27 @@ impl<'a> BlockView<'a> {
         if group == 0 || payload.len() != payload_len(count, group) {
             return None;
         }
-        let (g, data) = payload.split_at(tree_nodes(count, group) * GROUP_BYTES);
+        let (tree, groups) = payload.split_at(tree_bytes(count, group));
+        BlockView::from_parts(tree, groups, count, group)
+    }
+
+    /// The view of a block's tree and groups held apart; `None` when the lengths do not
+    /// match.
+    pub fn from_parts(
+        tree: &'a [u8],
+        groups: &'a [u8],
+        count: usize,
+        group: usize,
+    ) -> Option<BlockView<'a>> {
+        if group == 0
+            || tree.len() != tree_bytes(count, group)
+            || groups.len() != count * RECORD_BYTES
+        {
+            return None;
+        }
         Some(BlockView {
-            nodes: bytemuck::try_cast_slice(g).ok()?,
-            data,
+            nodes: bytemuck::try_cast_slice(tree).ok()?,
+            data: groups,
             count,
             group,
         })
@@ -470,5 +515,63 @@ impl<'a> GroupView<'a> {
         p.dir_flags.copy_from_slice(field(13, 4));
         p.source.copy_from_slice(field(17, 2));
         p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::codec::{dir_flags, rgbe_encode};
+
+    fn recs(n: usize) -> Vec<SpillRec> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64;
+                SpillRec {
+                    key: i as u64,
+                    pos: [(t * 0.37).sin() * 3.0, (t * 0.11).cos(), (t * 0.05) % 1.0],
+                    flux: rgbe_encode([t as f32, 1.0, 0.5]),
+                    dir_flags: dir_flags([0.0, (t * 0.3).sin() as f32, 1.0], (i % 16) as u8),
+                    source: (i % 300) as u16,
+                }
+            })
+            .collect()
+    }
+
+    /// Every encoding stores the same payload: the transform and its inverse are exact,
+    /// including a last group shorter than the others, and the tree is stored uncompressed.
+    #[test]
+    fn zstd_transform_round_trips_to_the_raw_payload() {
+        for (n, group) in [(1, 8), (7, 8), (100, 8), (1000, 32), (1000, 1000)] {
+            let raw = encode_block(&recs(n), group, Compression::Raw).unwrap();
+            assert_eq!(raw.stored.len(), payload_len(n, group));
+            let tree = tree_bytes(n, group);
+            for shuffle in [false, true] {
+                let z =
+                    encode_block(&recs(n), group, Compression::Zstd { level: 3, shuffle }).unwrap();
+                assert_eq!(z.stored[..tree], raw.stored[..tree], "tree stored as is");
+                let groups = zstd::bulk::decompress(&z.stored[tree..], n * RECORD_BYTES).unwrap();
+                let groups = if shuffle {
+                    let nodes: &[GroupBounds] = bytemuck::cast_slice(&z.stored[..tree]);
+                    untransform(nodes, &groups, n, group).unwrap()
+                } else {
+                    groups
+                };
+                assert_eq!(
+                    groups,
+                    raw.stored[tree..],
+                    "n={n} group={group} shuffle={shuffle}"
+                );
+            }
+            // Photons inside a group are sorted along its widest axis.
+            let view = BlockView::new(&raw.stored, n, group).unwrap();
+            for (g, &leaf) in leaf_nodes(view.groups()).iter().enumerate() {
+                let axis = view.nodes[leaf as usize].sort_axis();
+                let gv = view.group(g);
+                assert!((1..gv.len()).all(|i| gv.quantised(i - 1)[axis] <= gv.quantised(i)[axis]));
+            }
+        }
+        // A stream of the wrong length is refused, not misread.
+        assert!(untransform(&[], &[0; 5], 1, 8).is_none());
     }
 }
