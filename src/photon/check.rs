@@ -16,7 +16,7 @@ pub enum CheckError {
     NoDiffuse(&'static str),
     #[error("a caustic photon map was requested, but no material in the scene has a specular component to start a caustic path")]
     NoSpecular,
-    #[error("volume photon maps need the mist primitive (not yet supported)")]
+    #[error("a volume photon map was requested, but the scene has no mist and there is no global medium (-me)")]
     Volume,
     #[error("contribution photon maps (-apC) are not yet supported")]
     Contribution,
@@ -32,7 +32,8 @@ pub fn materials(world: &World, requests: &[MapRequest]) -> Result<(), CheckErro
     });
     for r in requests {
         match r.kind {
-            MapKind::Volume => return Err(CheckError::Volume),
+            // Judged by `media`, which knows the global medium.
+            MapKind::Volume => continue,
             MapKind::Contribution => return Err(CheckError::Contribution),
             MapKind::Caustic if !specular => return Err(CheckError::NoSpecular),
             _ => {}
@@ -43,6 +44,19 @@ pub fn materials(world: &World, requests: &[MapRequest]) -> Result<(), CheckErro
     }
     if world.sources.is_empty() {
         return Err(CheckError::NoSources);
+    }
+    Ok(())
+}
+
+/// A volume map needs somewhere to store: a mist in the scene or the global medium.
+pub fn media(
+    world: &World,
+    requests: &[MapRequest],
+    global: &crate::render::params::MediumParams,
+) -> Result<(), CheckError> {
+    let wants_volume = requests.iter().any(|r| r.kind == MapKind::Volume);
+    if wants_volume && super::volume::VolumeTracing::new(world, global).is_none() {
+        return Err(CheckError::Volume);
     }
     Ok(())
 }

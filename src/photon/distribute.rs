@@ -17,7 +17,7 @@
 
 use super::precompute;
 use super::trace::{Deposit, PathEnd, PathTracer};
-use super::{MapRequest, Slot, TARGET_TOLERANCE};
+use super::{MapRequest, Slot, SLOTS, TARGET_TOLERANCE};
 use crate::material::ShadeParams;
 use crate::world::World;
 use glam::DVec3;
@@ -92,6 +92,8 @@ pub struct DistribParams {
     pub build: BuildOptions,
     /// `-apo`/`-apO` port modifiers.
     pub ports: Vec<super::port::PortSpec>,
+    /// `-me -ma -mg`: the global participating medium (volume photons, [`super::volume`]).
+    pub medium: crate::render::params::MediumParams,
 }
 
 impl Default for DistribParams {
@@ -116,6 +118,12 @@ impl Default for DistribParams {
             command_line: String::new(),
             build: BuildOptions::default(),
             ports: Vec::new(),
+            medium: crate::render::params::MediumParams {
+                extinction: [0.0; 3],
+                albedo: [0.0; 3],
+                eccentricity: 0.0,
+                sampling_distance: 0.0,
+            },
         }
     }
 }
@@ -185,7 +193,7 @@ pub struct DistribReport {
 /// Progress shared by the workers and the reporter.
 struct Progress {
     emitted: AtomicU64,
-    stored: [AtomicU64; 3],
+    stored: [AtomicU64; SLOTS],
     planned: AtomicU64,
     runaways: AtomicU64,
     warned: AtomicBool,
@@ -201,7 +209,7 @@ impl Progress {
             e,
             s(Slot::Global),
             s(Slot::Caustic),
-            0,
+            s(Slot::Volume),
             100.0 * (e as f64 / p as f64).min(1.0),
             start.elapsed().as_secs_f64() / 3600.0
         )
@@ -232,7 +240,8 @@ pub fn run(
         PathTracer::with_ports(world, params.seed, params.shade, ports).ok_or(no_flux)?;
     tracer.max_bounces = params.max_bounces;
     tracer.max_distance = params.max_distance;
-    tracer.wants = [false; 3];
+    tracer.wants = [false; SLOTS];
+    tracer.volume = super::volume::VolumeTracing::new(world, &params.medium);
     for s in Slot::ALL {
         tracer.wants[s as usize] = slots[s as usize].is_some();
     }
@@ -292,8 +301,8 @@ struct Ctx<'a> {
 }
 
 /// For each slot, the request it feeds.
-fn slot_requests(requests: &[MapRequest]) -> Result<[Option<&MapRequest>; 3], DistribError> {
-    let mut slots: [Option<&MapRequest>; 3] = [None; 3];
+fn slot_requests(requests: &[MapRequest]) -> Result<[Option<&MapRequest>; SLOTS], DistribError> {
+    let mut slots: [Option<&MapRequest>; SLOTS] = [None; SLOTS];
     for (i, r) in requests.iter().enumerate() {
         if requests[..i].iter().any(|o| o.path == r.path) {
             return Err(DistribError::SamePath(r.path.clone()));
@@ -315,7 +324,7 @@ fn slot_requests(requests: &[MapRequest]) -> Result<[Option<&MapRequest>; 3], Di
 
 fn distribute(
     ctx: &Ctx<'_>,
-    slots: &[Option<&MapRequest>; 3],
+    slots: &[Option<&MapRequest>; SLOTS],
     start: Instant,
 ) -> Result<DistribReport, DistribError> {
     let params = ctx.params;
@@ -327,7 +336,7 @@ fn distribute(
 
     // Prepasses: count only.
     let mut emitted = ((params.predistrib * min_target as f64).ceil() as u64).max(1);
-    let mut counts = [0u64; 3];
+    let mut counts = [0u64; SLOTS];
     let mut counted = 0u64;
     let mut prepasses = 0;
     let max_prepasses = params.max_prepasses.max(1);
@@ -335,7 +344,7 @@ fn distribute(
         prepasses += 1;
         ctx.progress.planned.store(emitted, Ordering::Relaxed);
         let c = count_range(ctx, counted, emitted);
-        for s in 0..3 {
+        for s in 0..SLOTS {
             counts[s] += c[s];
         }
         counted = emitted;
@@ -359,7 +368,7 @@ fn distribute(
     let prepass_emitted = counted;
 
     // Emissions per slot, from the prepass rate.
-    let mut emit = [0u64; 3];
+    let mut emit = [0u64; SLOTS];
     for &(s, t) in &targets {
         let rate = counts[s as usize] as f64 / counted as f64;
         emit[s as usize] = ((t as f64 / rate).ceil() as u64).max(1);
@@ -477,14 +486,14 @@ fn sibling(path: &Path, suffix: &str) -> PathBuf {
 }
 
 /// Counts what paths `from..to` would store per slot.
-fn count_range(ctx: &Ctx<'_>, from: u64, to: u64) -> [u64; 3] {
+fn count_range(ctx: &Ctx<'_>, from: u64, to: u64) -> [u64; SLOTS] {
     let chunks = (to - from).div_ceil(CHUNK_PATHS);
     (0..chunks)
         .into_par_iter()
         .map(|c| {
             let lo = from + c * CHUNK_PATHS;
             let hi = (lo + CHUNK_PATHS).min(to);
-            let mut n = [0u64; 3];
+            let mut n = [0u64; SLOTS];
             for i in lo..hi {
                 let end = ctx.tracer.trace(i, &mut |d: Deposit| {
                     if accepts(ctx, &d) {
@@ -496,7 +505,7 @@ fn count_range(ctx: &Ctx<'_>, from: u64, to: u64) -> [u64; 3] {
             ctx.progress.emitted.fetch_add(hi - lo, Ordering::Relaxed);
             n
         })
-        .reduce(|| [0; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]])
+        .reduce(|| [0; SLOTS], |a, b| std::array::from_fn(|s| a[s] + b[s]))
 }
 
 fn note_end(ctx: &Ctx<'_>, end: PathEnd) {
@@ -518,7 +527,8 @@ fn accepts(ctx: &Ctx<'_>, d: &Deposit) -> bool {
             return false;
         }
     }
-    if let Some(f) = &ctx.params.filter {
+    // Modifier filters concern surfaces; volume photons have none.
+    if let (Some(f), false) = (&ctx.params.filter, d.slot == Slot::Volume) {
         let name = ctx.world.modifier_name(d.material);
         if f.names.iter().any(|n| n == name) != f.include {
             return false;
@@ -533,11 +543,11 @@ type PassResult = (Slot, (u64, MapBuilder));
 /// One storing pass over the pending slots: returns each slot's count and builder.
 fn store_pass(
     ctx: &Ctx<'_>,
-    slots: &[Option<&MapRequest>; 3],
+    slots: &[Option<&MapRequest>; SLOTS],
     pending: &[Slot],
-    emit: &[u64; 3],
+    emit: &[u64; SLOTS],
 ) -> Result<Vec<PassResult>, DistribError> {
-    let mut builders: Vec<Option<MapBuilder>> = vec![None, None, None];
+    let mut builders: Vec<Option<MapBuilder>> = (0..SLOTS).map(|_| None).collect();
     for &s in pending {
         let r = slots[s as usize].expect("pending slots have requests");
         let kind = if r.precompute.is_some() {
@@ -554,15 +564,15 @@ fn store_pass(
     for s in &ctx.progress.stored {
         s.store(0, Ordering::Relaxed);
     }
-    let scale: [f64; 3] = std::array::from_fn(|s| 1.0 / emit[s].max(1) as f64);
+    let scale: [f64; SLOTS] = std::array::from_fn(|s| 1.0 / emit[s].max(1) as f64);
     let chunks = total.div_ceil(CHUNK_PATHS);
-    let counts = Mutex::new([0u64; 3]);
+    let counts = Mutex::new([0u64; SLOTS]);
     (0..chunks).into_par_iter().for_each(|c| {
-        let mut sinks: [Option<PhotonSink>; 3] =
+        let mut sinks: [Option<PhotonSink>; SLOTS] =
             std::array::from_fn(|s| builders[s].as_ref().map(MapBuilder::sink));
         let lo = c * CHUNK_PATHS;
         let hi = (lo + CHUNK_PATHS).min(total);
-        let mut n = [0u64; 3];
+        let mut n = [0u64; SLOTS];
         for i in lo..hi {
             let end = ctx.tracer.trace(i, &mut |d: Deposit| {
                 let s = d.slot as usize;
@@ -603,6 +613,10 @@ fn photon(d: &Deposit, scale: f64) -> Photon {
         dir: d.normal.as_vec3().to_array(),
         flux: [f.r as f32, f.g as f32, f.b as f32],
         source: d.source,
-        flags: if d.caustic { PhotonFlags::CAUSTIC } else { 0 },
+        flags: match (d.slot, d.caustic) {
+            (Slot::Volume, _) => PhotonFlags::VOLUME,
+            (_, true) => PhotonFlags::CAUSTIC,
+            _ => 0,
+        },
     }
 }

@@ -21,6 +21,7 @@ pub mod distribute;
 pub mod port;
 pub mod precompute;
 pub mod trace;
+pub mod volume;
 
 pub use distribute::{run, DistribError, DistribParams, DistribReport, MapOutcome};
 pub use trace::{Deposit, PathEnd, PathTracer};
@@ -31,6 +32,9 @@ use std::path::PathBuf;
 /// Stored counts must land within this fraction of their targets.
 pub const TARGET_TOLERANCE: f64 = 0.10;
 
+/// How many tracer slots there are.
+pub const SLOTS: usize = 4;
+
 /// The maps the tracer fills (a precomputed global map is built from the global slot).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Slot {
@@ -40,16 +44,19 @@ pub enum Slot {
     Global = 1,
     /// Diffuse hits after a specular bounce.
     Caustic = 2,
+    /// Interactions inside participating media (`-apv`, [`volume`]).
+    Volume = 3,
 }
 
 impl Slot {
-    pub const ALL: [Slot; 3] = [Slot::Direct, Slot::Global, Slot::Caustic];
+    pub const ALL: [Slot; SLOTS] = [Slot::Direct, Slot::Global, Slot::Caustic, Slot::Volume];
 
     pub fn name(self) -> &'static str {
         match self {
             Slot::Direct => "direct",
             Slot::Global => "global",
             Slot::Caustic => "caustic",
+            Slot::Volume => "volume",
         }
     }
 }
@@ -81,7 +88,8 @@ impl MapRequest {
             MapKind::Global | MapKind::PrecomputedGlobal => Some(Slot::Global),
             MapKind::Caustic => Some(Slot::Caustic),
             MapKind::Direct => Some(Slot::Direct),
-            MapKind::Volume | MapKind::Contribution => None,
+            MapKind::Volume => Some(Slot::Volume),
+            MapKind::Contribution => None,
         }
     }
 }

@@ -6,6 +6,7 @@
 //! stream, so any split of paths over threads gives the same photons.
 
 use super::port::Port;
+use super::volume::{self, Flight, Interaction};
 use super::Slot;
 use crate::accel::Aabb;
 use crate::geom::{MaterialRef, Ray};
@@ -57,8 +58,10 @@ pub struct PathTracer<'w> {
     pub max_bounces: u64,
     /// `-ld`: most distance a photon travels (0: no limit).
     pub max_distance: f64,
-    /// Which slots want photons: first hits (direct), global, caustic.
-    pub wants: [bool; 3],
+    /// Which slots want photons: first hits (direct), global, caustic, volume.
+    pub wants: [bool; super::SLOTS],
+    /// Participating media (global medium, mists); `None` when the scene has none.
+    pub volume: Option<super::volume::VolumeTracing>,
     /// Emitters with their flux and cumulative mean flux (the selection CDF).
     emitters: Vec<(Emitter, Rgb, f64)>,
     ports: Vec<Port>,
@@ -133,7 +136,8 @@ impl<'w> PathTracer<'w> {
             shade,
             max_bounces: 0,
             max_distance: 0.0,
-            wants: [true; 3],
+            wants: [true; super::SLOTS],
+            volume: None,
             emitters: cdf,
             ports,
             total_flux: total,
@@ -189,6 +193,8 @@ impl<'w> PathTracer<'w> {
         let mut travelled = 0.0;
         let mut medium: Option<Rgb> = None;
         let mut clip = ClipSet::default();
+        // The participating medium the photon is in (`volume.rs`).
+        let mut in_medium = self.volume.as_ref().map(|v| v.start(self.world, ray));
         let geometry = &self.world.geometry;
         'bounce: loop {
             for _ in 0..MAX_PASSES {
@@ -198,6 +204,42 @@ impl<'w> PathTracer<'w> {
                     let c = &clip;
                     geometry.intersect_filtered(ray, f64::INFINITY, &|h| !is_clipped(h, c))
                 };
+                if let Some(m) = in_medium.as_ref() {
+                    let surface = hit.as_ref().map_or(f64::INFINITY, |h| h.t);
+                    match volume::fly(m, ray, surface, &self.bounds, flux, rng) {
+                        Flight::Through => {}
+                        Flight::Leaked => return PathEnd::Escaped,
+                        Flight::Interacts { pos, dist } => {
+                            travelled += dist;
+                            if self.max_distance > 0.0 && travelled > self.max_distance {
+                                return PathEnd::TooFar;
+                            }
+                            if volume::stores(m) && self.wants[Slot::Volume as usize] {
+                                deposit(Deposit {
+                                    slot: Slot::Volume,
+                                    pos,
+                                    normal: ray.dir,
+                                    flux: *flux,
+                                    source,
+                                    caustic: false,
+                                    material: MaterialRef::Void,
+                                });
+                            }
+                            let Interaction::Scattered(dir) =
+                                volume::interact(m, ray.dir, flux, rng)
+                            else {
+                                return PathEnd::Absorbed;
+                            };
+                            caustic = false;
+                            bounces += 1;
+                            if self.max_bounces > 0 && bounces > self.max_bounces {
+                                return PathEnd::Runaway;
+                            }
+                            *ray = Ray::new(pos, dir);
+                            continue 'bounce;
+                        }
+                    }
+                }
                 let Some(hit) = hit else {
                     return PathEnd::Escaped;
                 };
@@ -229,6 +271,11 @@ impl<'w> PathTracer<'w> {
                                 continue;
                             }
                         }
+                    }
+                    if let (Material::Mist(mist), Some(m), Some(v)) =
+                        (e.material, in_medium.as_mut(), self.volume.as_ref())
+                    {
+                        m.cross_mist(mist, &[], frame.front(), &v.global);
                     }
                     let s = e.material.scatter_photon(&frame, &self.shade, rng);
                     match s.outcome {
@@ -290,6 +337,9 @@ impl<'w> PathTracer<'w> {
                             return PathEnd::Absorbed;
                         }
                         caustic = path.is_caustic();
+                        if let (Some(ms), Some(v)) = (in_medium.as_mut(), self.volume.as_ref()) {
+                            *ms = ms.after_surface(m, &v.global);
+                        }
                         match m {
                             Medium::Inherit => {}
                             Medium::Global => medium = None,

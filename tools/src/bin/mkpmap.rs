@@ -203,13 +203,12 @@ fn parse(args: &mut ArgCursor) -> Result<Options> {
                 // The manual's photon heap increment: the store grows as it needs.
                 let _ = args.count(&opt)?;
             }
-            "-ma" => {
-                let _ = args.reals::<3>(&opt)?;
+            "-ma" => p.medium.albedo = args.reals::<3>(&opt)?,
+            "-me" => {
+                o.extinction = args.reals::<3>(&opt)?;
+                p.medium.extinction = o.extinction;
             }
-            "-me" => o.extinction = args.reals::<3>(&opt)?,
-            "-mg" => {
-                let _: f64 = args.value(&opt)?;
-            }
+            "-mg" => p.medium.eccentricity = args.value(&opt)?,
             "-sj" => p.shade.spec_jitter = args.value(&opt)?,
             "-st" => p.shade.spec_threshold = args.value(&opt)?,
             "-t" => {
@@ -312,12 +311,18 @@ fn print_defaults(o: &Options) {
         ),
         format!("-ld {:.1}\t\t\t\t# limit photon distance", p.max_distance),
         format!("-lr {}\t\t\t\t\t# limit photon bounces", p.max_bounces),
-        "-ma  0.00 0.00 0.00\t\t\t# scattering albedo".into(),
+        format!(
+            "-ma  {:.2} {:.2} {:.2}\t\t\t# scattering albedo",
+            p.medium.albedo[0], p.medium.albedo[1], p.medium.albedo[2]
+        ),
         format!(
             "-me  {:.2e} {:.2e} {:.2e}\t\t# extinction coefficient",
             o.extinction[0], o.extinction[1], o.extinction[2]
         ),
-        "-mg  0.00\t\t\t\t# scattering eccentricity".into(),
+        format!(
+            "-mg  {:.2}\t\t\t\t# scattering eccentricity",
+            p.medium.eccentricity
+        ),
         format!("-n   {}\t\t\t\t\t# number of parallel processes", p.threads),
         format!(
             "-t   {}        \t\t\t\t# time between reports",
@@ -355,12 +360,6 @@ fn main() -> ExitCode {
         if !o.sensors.is_empty() {
             bail!("virtual sensors (-aps/-apS) are not yet supported");
         }
-        if let Some(m) = o.maps.iter().find(|m| m.kind == MapKind::Volume) {
-            bail!(
-                "{}: volume photon map (-apv) needs mist (not yet supported)",
-                m.path.display()
-            );
-        }
         if let Some(m) = o.maps.iter().find(|m| m.kind == MapKind::Contribution) {
             bail!(
                 "{}: contribution photon maps (-apC) are not yet supported",
@@ -376,12 +375,6 @@ fn main() -> ExitCode {
                 );
             }
         }
-        if o.extinction.iter().any(|&k| k != 0.0) {
-            report::warn(
-                PROG,
-                "global medium (-me) ignored: needs mist (not yet supported)",
-            );
-        }
         o.params.command_line = command_line;
         // The world's errors name the file and carry their causes in their message.
         let world = World::load(std::path::Path::new(&octree), &WorldOptions::default())
@@ -390,6 +383,7 @@ fn main() -> ExitCode {
             report::warn(PROG, w);
         }
         check::materials(&world, &o.maps)?;
+        check::media(&world, &o.maps, &o.params.medium)?;
         let diag: Option<Mutex<std::fs::File>> = match &o.diagnostics {
             Some(p) => Some(Mutex::new(std::fs::File::create(p).with_context(|| {
                 format!("cannot create diagnostics file {}", p.display())
