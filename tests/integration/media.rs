@@ -280,3 +280,76 @@ fn peer_mist_scene_renders() {
     assert!((0.7..1.4).contains(&ratio), "mean {ours} vs reference {refmean}");
     eprintln!("peer mist: mean ratio {ratio:.3}");
 }
+
+const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
+
+fn volume_photons(path: &Path) -> Vec<radphoton_storage::Photon> {
+    use radphoton_storage::{CacheOptions, PhotonMap};
+    let map = PhotonMap::open(path, CacheOptions { budget_bytes: 0 }).unwrap();
+    let mut all = Vec::new();
+    map.for_each_photon(|p| all.push(*p)).unwrap();
+    all
+}
+
+/// A sphere light inside a mist cube 20 mean free paths from its black walls: every photon
+/// interacts 1/(1 - albedo) times on average before the medium absorbs it, so the stored
+/// flux is the source's flux over (1 - albedo), and the medium absorbs all of it.
+#[test]
+fn volume_photons_balance_energy_in_a_closed_medium() {
+    let (radius, le, albedo) = (0.05f64, 100.0f64, 0.5f64);
+    let mut scene = format!(
+        "void light lamp 0 0 3 {le} {le} {le}\n\
+         lamp sphere bulb 0 0 4 0 0 0 {radius}\n\
+         void plastic black 0 0 5 0 0 0 0 0\n\
+         void mist fog 0 0 7 1 1 1 {albedo} {albedo} {albedo} .3\n"
+    );
+    scene += &boxed("fog", "fogbox", [-20.0; 3], [20.0; 3]);
+    scene += &boxed("black", "walls", [-20.5; 3], [20.5; 3]);
+    let (dir, oct) = octree(&scene);
+    let out = run_tool(MKPMAP, &["-apv", "v.pm", "20k", oct.to_str().unwrap()], dir.path());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let photons = volume_photons(&dir.path().join("v.pm"));
+    assert!((photons.len() as f64 / 20_000.0 - 1.0).abs() < 0.1, "{}", photons.len());
+    assert!(photons
+        .iter()
+        .all(|p| p.flags & radphoton_storage::PhotonFlags::VOLUME != 0));
+    // No photon outside the mist (the walls are beyond it).
+    assert!(photons.iter().all(|p| p.pos.iter().all(|c| c.abs() <= 20.0)));
+    let stored: f64 = photons.iter().map(|p| p.flux[1] as f64).sum();
+    let source = le * std::f64::consts::PI * 4.0 * std::f64::consts::PI * radius * radius;
+    // About 10000 emissions each storing 2 on average with standard deviation
+    // sqrt(a)/(1-a) = 1.4: standard error 0.7 %; tolerance 4 %.
+    let expect = source / (1.0 - albedo);
+    assert!((stored / expect - 1.0).abs() < 0.04, "stored {stored} vs {expect}");
+}
+
+#[test]
+fn volume_maps_need_a_medium_and_the_global_medium_serves() {
+    let scene = format!(
+        "void light lamp 0 0 3 100 100 100\n\
+         lamp sphere bulb 0 0 4 0 0 0 .1\n\
+         void plastic grey 0 0 5 .5 .5 .5 0 0\n{}",
+        boxed("grey", "room", [-3.0; 3], [3.0; 3])
+    );
+    let (dir, oct) = octree(&scene);
+    let o = oct.to_str().unwrap();
+    let out = run_tool(MKPMAP, &["-apv", "v.pm", "1k", o], dir.path());
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no mist"));
+    let out = run_tool(
+        MKPMAP,
+        &["-me", ".2", ".2", ".2", "-ma", ".8", ".8", ".8", "-mg", ".5", "-apv", "v.pm", "2k", "-apg", "g.pm", "2k", o],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = volume_photons(&dir.path().join("v.pm"));
+    assert!(v.iter().all(|p| p.pos.iter().all(|c| c.abs() <= 3.0 + 1e-6)));
+    assert!(!v.is_empty());
+    // Stored directions are the incident (unit) directions, not normals.
+    assert!(v.iter().all(|p| {
+        let d = p.dir;
+        ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - 1.0).abs() < 1e-3
+    }));
+    let g = volume_photons(&dir.path().join("g.pm"));
+    assert!(g.iter().all(|p| p.flags & radphoton_storage::PhotonFlags::VOLUME == 0));
+}
