@@ -109,18 +109,26 @@ mod tests {
         let mut found = Neighbours::new();
         // Isotropic: density n f per unit volume over 4 pi. k = 1000: the estimate's relative
         // standard deviation is 1/sqrt(k - 2) = 3.2 %; tolerance 12 %.
-        let v = volume_inscatter(&map, DVec3::splat(0.5), -DVec3::Z, 1000, 1.0, 0.0, &mut found)
-            .unwrap();
+        let v = volume_inscatter(
+            &map,
+            DVec3::splat(0.5),
+            -DVec3::Z,
+            1000,
+            1.0,
+            0.0,
+            &mut found,
+        )
+        .unwrap();
         let expect = n as f64 * f as f64 / (4.0 * PI);
         assert!((v[1] / expect - 1.0).abs() < 0.12, "{v:?} vs {expect}");
         // Forward scattering toward a viewer looking against the photons' travel, back
         // scattering for one looking along it: the same photons, the ratio of HG exactly
         // (up to the stored direction's quantisation).
         let g = 0.8;
-        let forward = volume_inscatter(&map, DVec3::splat(0.5), -DVec3::Z, 200, 1.0, g, &mut found)
-            .unwrap();
-        let back = volume_inscatter(&map, DVec3::splat(0.5), DVec3::Z, 200, 1.0, g, &mut found)
-            .unwrap();
+        let forward =
+            volume_inscatter(&map, DVec3::splat(0.5), -DVec3::Z, 200, 1.0, g, &mut found).unwrap();
+        let back =
+            volume_inscatter(&map, DVec3::splat(0.5), DVec3::Z, 200, 1.0, g, &mut found).unwrap();
         let ratio = henyey_greenstein(g, 1.0) / henyey_greenstein(g, -1.0);
         assert!((forward[0] / back[0] / ratio - 1.0).abs() < 0.01);
     }

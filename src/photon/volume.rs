@@ -293,7 +293,10 @@ mod tests {
                 }
             }
             let per = stored / n as f64;
-            assert!((per - 1.0 / (1.0 - albedo)).abs() < 0.04, "a {albedo}: {per}");
+            assert!(
+                (per - 1.0 / (1.0 - albedo)).abs() < 0.04,
+                "a {albedo}: {per}"
+            );
         }
     }
 

@@ -439,14 +439,22 @@ mod tests {
         let mut m = MediumState::global(&global);
         assert_eq!(m.cross_mist(&mist, &[3], true, &global), None);
         assert!((m.extinction.r - 0.21).abs() < 1e-12);
-        assert_eq!((m.albedo, m.eccentricity, m.sources.clone()), (Rgb::gray(0.9), 0.6, vec![3]));
+        assert_eq!(
+            (m.albedo, m.eccentricity, m.sources.clone()),
+            (Rgb::gray(0.9), 0.6, vec![3])
+        );
         assert_eq!(m.cross_mist(&mist, &[3], false, &global), None);
         let g = MediumState::global(&global);
         assert!((m.extinction.r - g.extinction.r).abs() < 1e-12);
-        assert_eq!((m.albedo, m.eccentricity, m.sources.len()), (g.albedo, 0.1, 0));
+        assert_eq!(
+            (m.albedo, m.eccentricity, m.sources.len()),
+            (g.albedo, 0.1, 0)
+        );
         // A ray starting inside: leaving fixes the segment it travelled.
         let mut m = MediumState::global(&global);
-        let fixed = m.cross_mist(&mist, &[3], false, &global).expect("started inside");
+        let fixed = m
+            .cross_mist(&mist, &[3], false, &global)
+            .expect("started inside");
         assert!((fixed.extinction.r - 0.21).abs() < 1e-12);
         assert_eq!(fixed.sources, vec![3]);
         assert_eq!(m, MediumState::global(&global));

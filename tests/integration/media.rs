@@ -46,7 +46,11 @@ fn octree(scene: &str) -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("scene.rad"), scene).unwrap();
     let out = run_tool(OCONV, &["scene.rad"], dir.path());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let oct = dir.path().join("scene.oct");
     std::fs::write(&oct, &out.stdout).unwrap();
     (dir, oct)
@@ -68,7 +72,11 @@ fn rtrace(args: &[&str], input: &str, dir: &Path) -> Vec<[f64; 3]> {
     });
     let out: Output = child.wait_with_output().unwrap();
     feeder.join().unwrap();
-    assert!(out.status.success(), "rtrace: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "rtrace: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout)
         .lines()
         .filter(|l| !l.trim().is_empty())
@@ -97,27 +105,48 @@ fn mist_slab_transmits_exp_minus_sigma_d() {
     // Straight down from z = 5 and slanted (path 2/cos through the slab).
     let slant = (0.3f64, 0.0f64, -1.0f64);
     let len = (slant.0 * slant.0 + slant.2 * slant.2).sqrt();
-    let input = format!("0 0 5 0 0 -1\n0 0 5 {} 0 {}\n", slant.0 / len, slant.2 / len);
+    let input = format!(
+        "0 0 5 0 0 -1\n0 0 5 {} 0 {}\n",
+        slant.0 / len,
+        slant.2 / len
+    );
     let v = rtrace(&["-h", "-ab", "0", o], &input, dir.path());
     // Tolerance 0.1 %: the result is deterministic, only float rounding and the
     // 4-byte-per-channel output format are in the way.
     for (k, ext) in [0.5, 0.3, 0.1].into_iter().enumerate() {
         let expect = (-ext * 2.0f64).exp();
-        assert!((v[0][k] / expect - 1.0).abs() < 1e-3, "{:?} vs {expect}", v[0]);
+        assert!(
+            (v[0][k] / expect - 1.0).abs() < 1e-3,
+            "{:?} vs {expect}",
+            v[0]
+        );
         let expect = (-ext * 2.0 * len / 1.0f64).exp();
-        assert!((v[1][k] / expect - 1.0).abs() < 1e-3, "{:?} vs {expect}", v[1]);
+        assert!(
+            (v[1][k] / expect - 1.0).abs() < 1e-3,
+            "{:?} vs {expect}",
+            v[1]
+        );
     }
     // The global medium adds along the whole 15 units to the glow.
     let v = rtrace(
-        &["-h", "-ab", "0", "-me", ".02", ".02", ".02", "-ma", "0", "0", "0", o],
+        &[
+            "-h", "-ab", "0", "-me", ".02", ".02", ".02", "-ma", "0", "0", "0", o,
+        ],
         "0 0 5 0 0 -1\n",
         dir.path(),
     );
     let expect = (-0.5f64 * 2.0 - 0.02 * 15.0).exp();
-    assert!((v[0][0] / expect - 1.0).abs() < 1e-3, "{:?} vs {expect}", v[0]);
+    assert!(
+        (v[0][0] / expect - 1.0).abs() < 1e-3,
+        "{:?} vs {expect}",
+        v[0]
+    );
     // A ray leaving the scene in a medium is extinguished; the -av in-scattering remains.
     let v = rtrace(
-        &["-h", "-ab", "0", "-me", ".02", ".02", ".02", "-ma", ".5", ".5", ".5", "-av", ".2", ".2", ".2", o],
+        &[
+            "-h", "-ab", "0", "-me", ".02", ".02", ".02", "-ma", ".5", ".5", ".5", "-av", ".2",
+            ".2", ".2", o,
+        ],
         "0 0 5 0 0 1\n",
         dir.path(),
     );
@@ -138,7 +167,11 @@ fn single_scattering_matches_the_integral() {
     let (dir, oct) = octree(&scene);
     let rays = 2000;
     let input = "-6 1 0 1 0 0\n".repeat(rays);
-    let v = rtrace(&["-h", "-ab", "0", "-ms", ".5", oct.to_str().unwrap()], &input, dir.path());
+    let v = rtrace(
+        &["-h", "-ab", "0", "-ms", ".5", oct.to_str().unwrap()],
+        &input,
+        dir.path(),
+    );
     assert_eq!(v.len(), rays);
     let vals: Vec<f64> = v.iter().map(|c| c[0]).collect();
     let mean = vals.iter().sum::<f64>() / rays as f64;
@@ -171,7 +204,10 @@ fn single_scattering_matches_the_integral() {
         (mean - reference).abs() < tol,
         "mean {mean} +- {se}, reference {reference}"
     );
-    assert!(se < 0.05 * reference, "noise {se} too large for a useful test");
+    assert!(
+        se < 0.05 * reference,
+        "noise {se} too large for a useful test"
+    );
 }
 
 /// A spotlight pointing down through a mist cylinder around its beam, viewed from the
@@ -193,20 +229,56 @@ fn spotlight_beam_shows_in_rpict() {
     let out = run_tool(
         RPICT,
         &[
-            "-vtv", "-vp", "0", "-8", "2", "-vd", "0", "1", "0", "-vh", "40", "-vv", "40", "-x", "24",
-            "-y", "24", "-ab", "0", "-me", ".05", ".05", ".05", "-ma", "1", "1", "1", "-ms", ".3",
-            "-o", "out.hdr", oct.to_str().unwrap(),
+            "-vtv",
+            "-vp",
+            "0",
+            "-8",
+            "2",
+            "-vd",
+            "0",
+            "1",
+            "0",
+            "-vh",
+            "40",
+            "-vv",
+            "40",
+            "-x",
+            "24",
+            "-y",
+            "24",
+            "-ab",
+            "0",
+            "-me",
+            ".05",
+            ".05",
+            ".05",
+            "-ma",
+            "1",
+            "1",
+            "1",
+            "-ms",
+            ".3",
+            "-o",
+            "out.hdr",
+            oct.to_str().unwrap(),
         ],
         dir.path(),
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let pic = Picture::read(dir.path().join("out.hdr")).unwrap();
     let (w, h) = (pic.width, pic.height);
     // The beam is the middle columns; the sides see only mist without a source.
     let mid_row = h / 2;
     let centre = pic.pixel(w / 2, mid_row)[1];
     let side = pic.pixel(1, mid_row)[1].max(pic.pixel(w - 2, mid_row)[1]);
-    assert!(centre > 0.0 && centre > 20.0 * side.max(1e-9), "beam {centre}, beside {side}");
+    assert!(
+        centre > 0.0 && centre > 20.0 * side.max(1e-9),
+        "beam {centre}, beside {side}"
+    );
 }
 
 /// The peer suite's mist scene renders (small and direct-only, to stay fast), and its
@@ -235,9 +307,9 @@ fn peer_mist_scene_renders() {
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     // mist.rad runs `!genbox`: ours, found beside oconv.
     let bin = Path::new(OCONV).parent().unwrap().to_path_buf();
-    let path = std::env::join_paths(
-        std::iter::once(bin).chain(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())),
-    )
+    let path = std::env::join_paths(std::iter::once(bin).chain(std::env::split_paths(
+        &std::env::var_os("PATH").unwrap_or_default(),
+    )))
     .unwrap();
     let out = Command::new(OCONV)
         .arg("-f")
@@ -246,20 +318,55 @@ fn peer_mist_scene_renders() {
         .current_dir(&peer)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let oct = dir.path().join("mist.oct");
     std::fs::write(&oct, &out.stdout).unwrap();
     let out = run_tool(
         RPICT,
         &[
-            "-vp", "0.1", "3.2", "2.8", "-vd", "-2.7336", "-0.482008", "-1.02483", "-vh", "45",
-            "-vv", "45", "-x", "32", "-y", "32", "-ab", "0", "-av", ".011", ".011", ".011",
-            "-bv-", "-ps", "1", "-ms", "1", "-u+",
-            "-o", "mist.hdr", oct.to_str().unwrap(),
+            "-vp",
+            "0.1",
+            "3.2",
+            "2.8",
+            "-vd",
+            "-2.7336",
+            "-0.482008",
+            "-1.02483",
+            "-vh",
+            "45",
+            "-vv",
+            "45",
+            "-x",
+            "32",
+            "-y",
+            "32",
+            "-ab",
+            "0",
+            "-av",
+            ".011",
+            ".011",
+            ".011",
+            "-bv-",
+            "-ps",
+            "1",
+            "-ms",
+            "1",
+            "-u+",
+            "-o",
+            "mist.hdr",
+            oct.to_str().unwrap(),
         ],
         dir.path(),
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let pic = Picture::read(dir.path().join("mist.hdr")).unwrap();
     let mut sum = 0.0f64;
     for y in 0..pic.height {
@@ -277,7 +384,10 @@ fn peer_mist_scene_renders() {
     // Loose: the reference has -ab 1 and the BRTDfunc gymbal we leave out (docs/media.md
     // records the full comparison: mean ratio 1.08 at 128x128).
     let ratio = ours / refmean;
-    assert!((0.7..1.4).contains(&ratio), "mean {ours} vs reference {refmean}");
+    assert!(
+        (0.7..1.4).contains(&ratio),
+        "mean {ours} vs reference {refmean}"
+    );
     eprintln!("peer mist: mean ratio {ratio:.3}");
 }
 
@@ -306,21 +416,38 @@ fn volume_photons_balance_energy_in_a_closed_medium() {
     scene += &boxed("fog", "fogbox", [-20.0; 3], [20.0; 3]);
     scene += &boxed("black", "walls", [-20.5; 3], [20.5; 3]);
     let (dir, oct) = octree(&scene);
-    let out = run_tool(MKPMAP, &["-apv", "v.pm", "20k", oct.to_str().unwrap()], dir.path());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run_tool(
+        MKPMAP,
+        &["-apv", "v.pm", "20k", oct.to_str().unwrap()],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let photons = volume_photons(&dir.path().join("v.pm"));
-    assert!((photons.len() as f64 / 20_000.0 - 1.0).abs() < 0.1, "{}", photons.len());
+    assert!(
+        (photons.len() as f64 / 20_000.0 - 1.0).abs() < 0.1,
+        "{}",
+        photons.len()
+    );
     assert!(photons
         .iter()
         .all(|p| p.flags & radphoton_storage::PhotonFlags::VOLUME != 0));
     // No photon outside the mist (the walls are beyond it).
-    assert!(photons.iter().all(|p| p.pos.iter().all(|c| c.abs() <= 20.0)));
+    assert!(photons
+        .iter()
+        .all(|p| p.pos.iter().all(|c| c.abs() <= 20.0)));
     let stored: f64 = photons.iter().map(|p| p.flux[1] as f64).sum();
     let source = le * std::f64::consts::PI * 4.0 * std::f64::consts::PI * radius * radius;
     // About 10000 emissions each storing 2 on average with standard deviation
     // sqrt(a)/(1-a) = 1.4: standard error 0.7 %; tolerance 4 %.
     let expect = source / (1.0 - albedo);
-    assert!((stored / expect - 1.0).abs() < 0.04, "stored {stored} vs {expect}");
+    assert!(
+        (stored / expect - 1.0).abs() < 0.04,
+        "stored {stored} vs {expect}"
+    );
 }
 
 #[test]
@@ -338,12 +465,21 @@ fn volume_maps_need_a_medium_and_the_global_medium_serves() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no mist"));
     let out = run_tool(
         MKPMAP,
-        &["-me", ".2", ".2", ".2", "-ma", ".8", ".8", ".8", "-mg", ".5", "-apv", "v.pm", "2k", "-apg", "g.pm", "2k", o],
+        &[
+            "-me", ".2", ".2", ".2", "-ma", ".8", ".8", ".8", "-mg", ".5", "-apv", "v.pm", "2k",
+            "-apg", "g.pm", "2k", o,
+        ],
         dir.path(),
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v = volume_photons(&dir.path().join("v.pm"));
-    assert!(v.iter().all(|p| p.pos.iter().all(|c| c.abs() <= 3.0 + 1e-6)));
+    assert!(v
+        .iter()
+        .all(|p| p.pos.iter().all(|c| c.abs() <= 3.0 + 1e-6)));
     assert!(!v.is_empty());
     // Stored directions are the incident (unit) directions, not normals.
     assert!(v.iter().all(|p| {
@@ -351,5 +487,7 @@ fn volume_maps_need_a_medium_and_the_global_medium_serves() {
         ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - 1.0).abs() < 1e-3
     }));
     let g = volume_photons(&dir.path().join("g.pm"));
-    assert!(g.iter().all(|p| p.flags & radphoton_storage::PhotonFlags::VOLUME == 0));
+    assert!(g
+        .iter()
+        .all(|p| p.flags & radphoton_storage::PhotonFlags::VOLUME == 0));
 }
