@@ -206,7 +206,8 @@ impl<'w> PathTracer<'w> {
                 };
                 if let Some(m) = in_medium.as_ref() {
                     let surface = hit.as_ref().map_or(f64::INFINITY, |h| h.t);
-                    match volume::fly(m, ray, surface, &self.bounds, flux, rng) {
+                    let bounds = self.world.geometry.bounds();
+                    match volume::fly(m, ray, surface, &bounds, flux, rng) {
                         Flight::Through => {}
                         Flight::Leaked => return PathEnd::Escaped,
                         Flight::Interacts { pos, dist } => {
