@@ -9,6 +9,7 @@
 //! * [`density`]: the disc density estimate over the k nearest photons.
 //! * [`bias`]: bias compensation (`-apgb`, `-apcb`, `-ap file min max`, `mkpmap -appb`):
 //!   the bandwidth chosen per estimate between a minimum and a maximum.
+//! * [`volume`]: the volume density estimate (in-scattering from `-apv` volume photons).
 //! * [`stats`]: per-thread counters of photons per estimate, merged for `-t`.
 //!
 //! ```text
@@ -22,6 +23,7 @@ pub mod estimate;
 pub mod maps;
 pub mod options;
 pub mod stats;
+pub mod volume;
 
 pub use estimate::Gatherer;
 pub use maps::{GatherError, PhotonMaps};

@@ -7,6 +7,7 @@
 
 use super::emission::{EmissionParams, EmissionPlan};
 use super::port::Port;
+use super::volume::{self, Flight, Interaction};
 use super::Slot;
 use crate::geom::{MaterialRef, Ray};
 use crate::material::{ClipAction, ClipSet, Material, Medium, PhotonOutcome, Rgb, ShadeParams};
@@ -57,8 +58,10 @@ pub struct PathTracer<'w> {
     pub max_bounces: u64,
     /// `-ld`: most distance a photon travels (0: no limit).
     pub max_distance: f64,
-    /// Which slots want photons: first hits (direct), global, caustic.
-    pub wants: [bool; 3],
+    /// Which slots want photons: first hits (direct), global, caustic, volume.
+    pub wants: [bool; super::SLOTS],
+    /// Participating media (global medium, mists); `None` when the scene has none.
+    pub volume: Option<super::volume::VolumeTracing>,
     /// Every emitting partition and how photons leave it.
     emission: EmissionPlan,
     offset: f64,
@@ -103,7 +106,8 @@ impl<'w> PathTracer<'w> {
             shade,
             max_bounces: 0,
             max_distance: 0.0,
-            wants: [true; 3],
+            wants: [true; super::SLOTS],
+            volume: None,
             emission: plan,
             offset,
         }
@@ -147,6 +151,8 @@ impl<'w> PathTracer<'w> {
         let mut clip = ClipSet::default();
         // Made at the path's first patterned hit.
         let mut modifiers = None;
+        // The participating medium the photon is in (`volume.rs`).
+        let mut in_medium = self.volume.as_ref().map(|v| v.start(self.world, ray));
         let geometry = &self.world.geometry;
         'bounce: loop {
             for _ in 0..MAX_PASSES {
@@ -156,6 +162,43 @@ impl<'w> PathTracer<'w> {
                     let c = &clip;
                     geometry.intersect_filtered(ray, f64::INFINITY, &|h| !is_clipped(h, c))
                 };
+                if let Some(m) = in_medium.as_ref() {
+                    let surface = hit.as_ref().map_or(f64::INFINITY, |h| h.t);
+                    let bounds = self.world.geometry.bounds();
+                    match volume::fly(m, ray, surface, &bounds, flux, rng) {
+                        Flight::Through => {}
+                        Flight::Leaked => return PathEnd::Escaped,
+                        Flight::Interacts { pos, dist } => {
+                            travelled += dist;
+                            if self.max_distance > 0.0 && travelled > self.max_distance {
+                                return PathEnd::TooFar;
+                            }
+                            if volume::stores(m) && self.wants[Slot::Volume as usize] {
+                                deposit(Deposit {
+                                    slot: Slot::Volume,
+                                    pos,
+                                    normal: ray.dir,
+                                    flux: *flux,
+                                    source,
+                                    caustic: false,
+                                    material: MaterialRef::Void,
+                                });
+                            }
+                            let Interaction::Scattered(dir) =
+                                volume::interact(m, ray.dir, flux, rng)
+                            else {
+                                return PathEnd::Absorbed;
+                            };
+                            caustic = false;
+                            bounces += 1;
+                            if self.max_bounces > 0 && bounces > self.max_bounces {
+                                return PathEnd::Runaway;
+                            }
+                            *ray = Ray::new(pos, dir);
+                            continue 'bounce;
+                        }
+                    }
+                }
                 let Some(hit) = hit else {
                     return PathEnd::Escaped;
                 };
@@ -197,6 +240,11 @@ impl<'w> PathTracer<'w> {
                                 continue;
                             }
                         }
+                    }
+                    if let (Material::Mist(mist), Some(m), Some(v)) =
+                        (e.material, in_medium.as_mut(), self.volume.as_ref())
+                    {
+                        m.cross_mist(mist, &[], frame.front(), &v.global);
                     }
                     let s = e.material.scatter_photon(&frame, &self.shade, rng);
                     match s.outcome {
@@ -258,6 +306,9 @@ impl<'w> PathTracer<'w> {
                             return PathEnd::Absorbed;
                         }
                         caustic = path.is_caustic();
+                        if let (Some(ms), Some(v)) = (in_medium.as_mut(), self.volume.as_ref()) {
+                            *ms = ms.after_surface(m, &v.global);
+                        }
                         match m {
                             Medium::Inherit => {}
                             Medium::Global => medium = None,
