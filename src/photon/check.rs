@@ -41,7 +41,7 @@ pub fn materials(world: &World, requests: &[MapRequest]) -> Result<(), CheckErro
             return Err(CheckError::NoDiffuse(r.kind.name()));
         }
     }
-    if world.sources.is_empty() {
+    if world.sources.is_empty() && crate::source::photon_emitters(world).is_empty() {
         return Err(CheckError::NoSources);
     }
     Ok(())

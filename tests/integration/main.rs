@@ -5,6 +5,7 @@ mod common;
 mod gendaylit;
 mod mesh_tools;
 mod mkpmap;
+mod mkpmap_emission;
 mod oconv;
 mod picture_tools;
 mod rcalc;

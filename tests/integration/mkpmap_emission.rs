@@ -1,0 +1,263 @@
+//! mkpmap's emission: skies (a patterned `glow` on a distant `source`) from the scene cube,
+//! gensky's CIE sky against its integrated irradiance, photon ports half occluded, a
+//! patterned local light, and Ctrl-C leaving nothing behind.
+
+use radphoton_storage::{CacheOptions, Photon, PhotonMap};
+use std::f64::consts::PI;
+use std::path::Path;
+use std::process::Output;
+
+const OCONV: &str = env!("CARGO_BIN_EXE_oconv");
+const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
+const GENSKY: &str = env!("CARGO_BIN_EXE_gensky");
+
+fn text(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
+}
+
+fn octree(dir: &Path, name: &str, scene: &str) {
+    let rad = dir.join(format!("{name}.rad"));
+    std::fs::write(&rad, scene).unwrap();
+    let out = crate::common::run_tool(OCONV, &[rad.to_str().unwrap()], dir);
+    assert!(out.status.success(), "oconv: {}", text(&out));
+    std::fs::write(dir.join(format!("{name}.oct")), &out.stdout).unwrap();
+}
+
+fn mkpmap(dir: &Path, args: &[&str]) -> Output {
+    let out = crate::common::run_tool(MKPMAP, args, dir);
+    assert!(out.status.success(), "mkpmap {args:?}: {}", text(&out));
+    out
+}
+
+fn photons(path: &Path) -> Vec<Photon> {
+    let map = PhotonMap::open(path, CacheOptions { budget_bytes: 0 }).unwrap();
+    let mut all = Vec::new();
+    let mut buf = Vec::new();
+    for b in 0..map.block_count() {
+        map.block_photons(b, &mut buf).unwrap();
+        all.extend_from_slice(&buf);
+    }
+    all
+}
+
+/// An open 2 x 2 m floor at z = 0 facing up.
+const FLOOR: &str = "void plastic ground_mat\n0\n0\n5 .2 .2 .2 0 0\n\
+    ground_mat polygon floor\n0\n0\n12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\n";
+
+/// Irradiance on the floor's top from its direct photons (W/m^2, red channel).
+fn floor_irradiance(map: &Path) -> (f64, usize) {
+    let p = photons(map);
+    let top: Vec<&Photon> = p.iter().filter(|p| p.dir[2] > 0.5).collect();
+    let flux: f64 = top.iter().map(|p| p.flux[0] as f64).sum();
+    (flux / 4.0, top.len())
+}
+
+#[test]
+fn a_half_bright_sky_lights_an_open_floor_as_integrated() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("half.cal"),
+        "{ twice as bright as the rest towards +x, a quarter towards -x }\n\
+         halfsky = if(Dx, 2, .5);\n",
+    )
+    .unwrap();
+    let scene = "void brightfunc skyfunc\n2 halfsky half.cal\n0\n0\n\
+                 skyfunc glow skyglow\n0\n0\n4 10 10 10 0\n\
+                 skyglow source sky\n0\n0\n4 0 0 1 180\n"
+        .to_string()
+        + FLOOR;
+    octree(dir.path(), "sky", &scene);
+    mkpmap(dir.path(), &["-ds", "0.05", "-apd", "d.dpm", "20k", "sky.oct"]);
+    let (e, n) = floor_irradiance(&dir.path().join("d.dpm"));
+    // E = 10 * (2 + 0.5) / 2 * pi. Photons of equal flux: the count's relative sd is
+    // below 1 / sqrt(n) = 0.7 %; 3 % allows 4 sigma plus the -dp cells' discretisation.
+    let want = 10.0 * 1.25 * PI;
+    assert!(n > 15_000, "{n} floor photons");
+    assert!((e / want - 1.0).abs() < 0.03, "{e} vs {want}");
+}
+
+/// gensky's overcast sky through skybright.cal, integrated over the upper hemisphere.
+fn overcast_horizontal_irradiance(zenith: f64, ground: f64) -> f64 {
+    // Midpoint rule in cos(theta): 20000 steps resolve the horizon blend to 1e-6.
+    let n = 20_000;
+    let mut e = 0.0;
+    for k in 0..n {
+        let dz = (k as f64 + 0.5) / n as f64;
+        let sky = zenith * (1.0 + 2.0 * dz) / 3.0;
+        let (above, below) = ((dz + 1.01f64).powi(10), (dz + 1.01f64).powi(-10));
+        let l = (above * sky + below * ground) / (above + below);
+        e += l * dz * 2.0 * PI / n as f64;
+    }
+    e
+}
+
+#[test]
+fn gensky_overcast_sky_irradiance_through_mkpmap() {
+    let dir = tempfile::tempdir().unwrap();
+    let sky = crate::common::run_tool(
+        GENSKY,
+        &["3", "21", "12", "-c", "-a", "40", "-o", "0", "-m", "0"],
+        dir.path(),
+    );
+    assert!(sky.status.success(), "{}", text(&sky));
+    let sky = String::from_utf8(sky.stdout).unwrap();
+    let args: Vec<f64> = sky
+        .lines()
+        .last()
+        .unwrap()
+        .split_whitespace()
+        .map(|w| w.parse().unwrap())
+        .collect();
+    let (zenith, ground) = (args[2], args[3]);
+    let scene = sky
+        + "skyfunc glow skyglow\n0\n0\n4 1 1 1 0\nskyglow source sky\n0\n0\n4 0 0 1 180\n\
+           skyfunc glow groundglow\n0\n0\n4 1 1 1 0\ngroundglow source ground\n0\n0\n4 0 0 -1 180\n"
+        + FLOOR;
+    octree(dir.path(), "overcast", &scene);
+    mkpmap(
+        dir.path(),
+        &["-ds", "0.05", "-apd", "d.dpm", "30k", "overcast.oct"],
+    );
+    let (e, _) = floor_irradiance(&dir.path().join("d.dpm"));
+    let want = overcast_horizontal_irradiance(zenith, ground);
+    // gensky's own horizontal irradiance: the ground radiance is 0.2 of it over pi (the
+    // horizon blend adds under 2 %).
+    let gensky = ground * PI / 0.2;
+    assert!((want / gensky - 1.0).abs() < 0.02, "{want} vs gensky's {gensky}");
+    // About half the photons come from the ground and land under the floor: 30k stored,
+    // ~15k on top, relative sd 0.8 %; 3 % allows 4 sigma and the -dp discretisation.
+    assert!((e / want - 1.0).abs() < 0.03, "{e} vs {want}");
+}
+
+/// A 2 x 2 floor, a 1 x 1 glass skylight at z = 1 (x, y in 0..1) as the port emitting
+/// down, the sun overhead, and `extra`.
+fn port_scene(extra: &str) -> String {
+    "void light sunlight\n0\n0\n3 1e4 1e4 1e4\nsunlight source sun\n0\n0\n4 0 0 1 0.5\n\
+     void glass pane\n0\n0\n3 .9 .9 .9\n\
+     pane polygon skylight\n0\n0\n12 0 0 1 1 0 1 1 1 1 0 1 1\n"
+        .to_string()
+        + FLOOR
+        + extra
+}
+
+#[test]
+fn a_port_half_under_an_overhang_emits_from_its_open_half() {
+    let dir = tempfile::tempdir().unwrap();
+    let overhang = "ground_mat polygon overhang\n0\n0\n12 -0.2 -0.2 1.5 0.5 -0.2 1.5 0.5 1.2 1.5 -0.2 1.2 1.5\n";
+    octree(dir.path(), "shade", &port_scene(overhang));
+    octree(dir.path(), "open", &port_scene(""));
+    // Scene cube 2 m, -ds 0.05: 0.1 m port cells, their edges on x = 0.5.
+    let args = |oct: &'static str, map: &'static str| {
+        ["-ds", "0.05", "-apo-", "pane", "-apd", map, "5k", oct]
+    };
+    mkpmap(dir.path(), &args("shade.oct", "s.dpm"));
+    mkpmap(dir.path(), &args("open.oct", "o.dpm"));
+    let shaded = photons(&dir.path().join("s.dpm"));
+    let open = photons(&dir.path().join("o.dpm"));
+    let sum = |p: &[Photon]| p.iter().map(|p| p.flux[0] as f64).sum::<f64>();
+    let omega = 2.0 * PI * (1.0 - 0.25f64.to_radians().cos());
+    // The open port passes 1e4 omega (1 m^2 at normal incidence); rounding 1 %.
+    assert!((sum(&open) / (1e4 * omega) - 1.0).abs() < 0.01);
+    // The shaded one half of it, all on the floor's sunny side (the beam is vertical).
+    assert!((sum(&shaded) / (0.5e4 * omega) - 1.0).abs() < 0.01, "{}", sum(&shaded));
+    // The sun's 0.25 degree half angle spreads the beam by 4.4 mm over the 1 m drop.
+    assert!(shaded.iter().all(|p| p.pos[0] >= 0.5 - 0.005), "photons under the overhang");
+    assert!(open.iter().any(|p| p.pos[0] < 0.5));
+}
+
+#[test]
+fn a_patterned_light_emits_its_integrated_flux() {
+    let dir = tempfile::tempdir().unwrap();
+    // A downward 0.5 x 0.5 light (radiance 100 times cos^4 of the view angle) over the
+    // floor, inside a closed black box so every photon's first hit is stored... on the
+    // floor only the part of the lobe inside it: a 1 m drop onto the 2 x 2 floor.
+    let scene = "void brightfunc lobe\n2 Dz*Dz*Dz*Dz .\n0\n0\n\
+                 lobe light lamp\n0\n0\n3 100 100 100\n\
+                 lamp polygon lampface\n0\n0\n12 -.25 -.25 1 -.25 .25 1 .25 .25 1 .25 -.25 1\n"
+        .to_string()
+        + FLOOR;
+    octree(dir.path(), "lobe", &scene);
+    mkpmap(dir.path(), &["-ds", "0.1", "-apd", "d.dpm", "20k", "lobe.oct"]);
+    let d = photons(&dir.path().join("d.dpm"));
+    let got: f64 = d.iter().map(|p| p.flux[0] as f64).sum();
+    // Flux onto the floor: 100 A integral over the floor's solid angle of cos^5, by
+    // quadrature over lamp and floor points (4 x 4 lamp, 200 x 200 floor midpoints).
+    let mut want = 0.0;
+    let (nl, nf) = (4, 200);
+    for a in 0..nl * nl {
+        let lx = -0.25 + ((a % nl) as f64 + 0.5) * 0.5 / nl as f64;
+        let ly = -0.25 + ((a / nl) as f64 + 0.5) * 0.5 / nl as f64;
+        for b in 0..nf * nf {
+            let fx = -1.0 + ((b % nf) as f64 + 0.5) * 2.0 / nf as f64;
+            let fy = -1.0 + ((b / nf) as f64 + 0.5) * 2.0 / nf as f64;
+            let r2 = (fx - lx).powi(2) + (fy - ly).powi(2) + 1.0;
+            let cos = 1.0 / r2.sqrt();
+            // L cos^4 * cos_lamp * cos_floor / r^2 dA_lamp dA_floor.
+            want += 100.0 * cos.powi(4) * cos * cos / r2 * (0.25 / (nl * nl) as f64)
+                * (4.0 / (nf * nf) as f64);
+        }
+    }
+    // Equal-flux photons, ~20k: 1 % sd is generous; 3 % for the -dp cells and quadrature.
+    assert!((got / want - 1.0).abs() < 0.03, "{got} vs {want}");
+    // An unpatterned lamp of the same radiance puts more light on the floor.
+    let plain = std::fs::read_to_string(dir.path().join("lobe.rad"))
+        .unwrap()
+        .replace("lobe light lamp", "void light lamp");
+    octree(dir.path(), "plain", &plain);
+    mkpmap(dir.path(), &["-ds", "0.1", "-apd", "p.dpm", "20k", "plain.oct"]);
+    let p: f64 = photons(&dir.path().join("p.dpm"))
+        .iter()
+        .map(|p| p.flux[0] as f64)
+        .sum();
+    assert!(p > 1.5 * got, "{p} vs {got}");
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_mkpmap_and_leaves_no_files() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let scene = "void light lamp\n0\n0\n3 100 100 100\n\
+                 lamp polygon lampface\n0\n0\n12 -.25 -.25 1 -.25 .25 1 .25 .25 1 .25 -.25 1\n"
+        .to_string()
+        + FLOOR;
+    octree(dir.path(), "big", &scene);
+    let before: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    let mut child = std::process::Command::new(MKPMAP)
+        .args(["-apd", "huge.dpm", "100m", "big.oct"])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until it is building (its spill directory appears), then interrupt.
+    let start = Instant::now();
+    while std::fs::read_dir(dir.path()).unwrap().count() == before.len()
+        && start.elapsed() < Duration::from_secs(10)
+    {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", text(&out));
+    assert!(text(&out).contains("interrupted"), "{}", text(&out));
+    let after: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(after.len(), before.len(), "left behind: {after:?}");
+}
+
+#[test]
+fn no_progress_bar_when_stderr_is_not_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    octree(dir.path(), "sky", &(port_scene("")));
+    let out = mkpmap(dir.path(), &["-t", "0.01", "-apd", "d.dpm", "2k", "sky.oct"]);
+    let t = text(&out);
+    assert!(t.contains(" emitted, "), "{t}");
+    assert!(!t.contains('\r') && !t.contains("\x1b["), "{t:?}");
+}
