@@ -125,7 +125,6 @@ pub struct ProgressSnapshot {
     pub elapsed: Duration,
 }
 
-
 impl Default for DistribParams {
     fn default() -> DistribParams {
         DistribParams {
@@ -263,13 +262,12 @@ pub fn run(
         }
     }
     let ports = super::port::collect(world, &params.ports)?;
-    let plan = EmissionPlan::build(world, &ports, &params.emission, params.seed).map_err(
-        |e| match e {
+    let plan =
+        EmissionPlan::build(world, &ports, &params.emission, params.seed).map_err(|e| match e {
             EmissionError::NoFlux => DistribError::NoFlux,
             EmissionError::NoPortFlux => DistribError::NoPortFlux,
             e => DistribError::Emission(e),
-        },
-    )?;
+        })?;
     for w in plan.warnings() {
         log(&format!("warning - {w}"));
     }
@@ -324,7 +322,7 @@ fn reporter(
     while !done.load(Ordering::Relaxed) {
         std::thread::sleep(Duration::from_millis(50));
         ticks += 1;
-        if let (Some(hook), true) = (&params.on_progress, ticks % 2 == 0) {
+        if let (Some(hook), true) = (&params.on_progress, ticks.is_multiple_of(2)) {
             (hook.0)(&progress.snapshot(start));
         }
         if interval > 0.0 && start.elapsed().as_secs_f64() >= next {

@@ -501,10 +501,18 @@ fn build_pdfs(
             || table.map(ModifierTable::evaluator),
             |ev, job| {
                 let before = ev.as_ref().map_or(0, |e| e.errors().0);
-                let pdf = build_one(world, &sources[job.source], starts[job.source], table, ev, job, params);
-                let (after, first) = ev
-                    .as_ref()
-                    .map_or((0, None), |e| (e.errors().0, e.errors().1.map(str::to_string)));
+                let pdf = build_one(
+                    world,
+                    &sources[job.source],
+                    starts[job.source],
+                    table,
+                    ev,
+                    job,
+                    params,
+                );
+                let (after, first) = ev.as_ref().map_or((0, None), |e| {
+                    (e.errors().0, e.errors().1.map(str::to_string))
+                });
                 (pdf, after - before, first)
             },
         )
@@ -530,7 +538,7 @@ fn build_one(
     job: &PdfJob,
     params: &EmissionParams,
 ) -> DirectionPdf {
-    let mut rng = crate::sampling::stream(job.seed, super::trace::PHOTON_DOMAIN ^ 0x7064_66, 0);
+    let mut rng = crate::sampling::stream(job.seed, super::trace::PHOTON_DOMAIN ^ 0x0070_6466, 0);
     let radiance = source.emitter.radiance;
     let geometry = &world.geometry;
     let eps = (job.point.abs().max_element() + 1.0) * 1e-9;

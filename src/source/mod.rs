@@ -106,9 +106,11 @@ pub fn collect(world: &World) -> (Vec<LightSource>, Vec<String>) {
 pub fn photon_emitters(world: &World) -> Vec<LightSource> {
     let mut all = world.sources.clone();
     let (with_glows, _) = collect_with(world, true);
-    all.extend(with_glows.into_iter().filter(|s| {
-        s.is_distant() && matches!(s.emitter.kind, EmitterKind::Glow { .. })
-    }));
+    all.extend(
+        with_glows
+            .into_iter()
+            .filter(|s| s.is_distant() && matches!(s.emitter.kind, EmitterKind::Glow { .. })),
+    );
     all
 }
 

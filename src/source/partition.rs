@@ -96,9 +96,7 @@ pub fn partition(shape: &SourceShape, size: f64) -> Vec<Cell> {
         } => (count(umax - umin), count(vmax - vmin)),
         SourceShape::Sphere { radius, .. } => (count(PI * radius), count(2.0 * PI * radius)),
         SourceShape::Ring { inner, outer, .. } => (count(outer - inner), count(2.0 * PI * outer)),
-        SourceShape::Cylinder { length, radius, .. } => {
-            (count(*length), count(2.0 * PI * radius))
-        }
+        SourceShape::Cylinder { length, radius, .. } => (count(*length), count(2.0 * PI * radius)),
         SourceShape::Distant { .. } => return Vec::new(),
     };
     let total = shape.area();

@@ -155,7 +155,11 @@ mod tests {
         // RADIANCE's grid for 1000/sr over 2 pi sr: 45 x 140 cells.
         assert_eq!(pdf.resolution(), (45, 140));
         // Midpoint rule in cos(theta) of a linear integrand: exact up to rounding.
-        assert!((pdf.integral().avg() - PI).abs() < 1e-9, "{:?}", pdf.integral());
+        assert!(
+            (pdf.integral().avg() - PI).abs() < 1e-9,
+            "{:?}",
+            pdf.integral()
+        );
         // Samples follow the cosine: the mean of cos is 2/3 for a cosine distribution.
         let mut rng = crate::sampling::stream(3, 0, 0);
         let n = 20000;

@@ -67,7 +67,10 @@ fn a_half_bright_sky_lights_an_open_floor_as_integrated() {
         .to_string()
         + FLOOR;
     octree(dir.path(), "sky", &scene);
-    mkpmap(dir.path(), &["-ds", "0.05", "-apd", "d.dpm", "20k", "sky.oct"]);
+    mkpmap(
+        dir.path(),
+        &["-ds", "0.05", "-apd", "d.dpm", "20k", "sky.oct"],
+    );
     let (e, n) = floor_irradiance(&dir.path().join("d.dpm"));
     // E = 10 * (2 + 0.5) / 2 * pi. Photons of equal flux: the count's relative sd is
     // below 1 / sqrt(n) = 0.7 %; 3 % allows 4 sigma plus the -dp cells' discretisation.
@@ -123,7 +126,10 @@ fn gensky_overcast_sky_irradiance_through_mkpmap() {
     // gensky's own horizontal irradiance: the ground radiance is 0.2 of it over pi (the
     // horizon blend adds under 2 %).
     let gensky = ground * PI / 0.2;
-    assert!((want / gensky - 1.0).abs() < 0.02, "{want} vs gensky's {gensky}");
+    assert!(
+        (want / gensky - 1.0).abs() < 0.02,
+        "{want} vs gensky's {gensky}"
+    );
     // About half the photons come from the ground and land under the floor: 30k stored,
     // ~15k on top, relative sd 0.8 %; 3 % allows 4 sigma and the -dp discretisation.
     assert!((e / want - 1.0).abs() < 0.03, "{e} vs {want}");
@@ -159,9 +165,16 @@ fn a_port_half_under_an_overhang_emits_from_its_open_half() {
     // The open port passes 1e4 omega (1 m^2 at normal incidence); rounding 1 %.
     assert!((sum(&open) / (1e4 * omega) - 1.0).abs() < 0.01);
     // The shaded one half of it, all on the floor's sunny side (the beam is vertical).
-    assert!((sum(&shaded) / (0.5e4 * omega) - 1.0).abs() < 0.01, "{}", sum(&shaded));
+    assert!(
+        (sum(&shaded) / (0.5e4 * omega) - 1.0).abs() < 0.01,
+        "{}",
+        sum(&shaded)
+    );
     // The sun's 0.25 degree half angle spreads the beam by 4.4 mm over the 1 m drop.
-    assert!(shaded.iter().all(|p| p.pos[0] >= 0.5 - 0.005), "photons under the overhang");
+    assert!(
+        shaded.iter().all(|p| p.pos[0] >= 0.5 - 0.005),
+        "photons under the overhang"
+    );
     assert!(open.iter().any(|p| p.pos[0] < 0.5));
 }
 
@@ -177,7 +190,10 @@ fn a_patterned_light_emits_its_integrated_flux() {
         .to_string()
         + FLOOR;
     octree(dir.path(), "lobe", &scene);
-    mkpmap(dir.path(), &["-ds", "0.1", "-apd", "d.dpm", "20k", "lobe.oct"]);
+    mkpmap(
+        dir.path(),
+        &["-ds", "0.1", "-apd", "d.dpm", "20k", "lobe.oct"],
+    );
     let d = photons(&dir.path().join("d.dpm"));
     let got: f64 = d.iter().map(|p| p.flux[0] as f64).sum();
     // Flux onto the floor: 100 A integral over the floor's solid angle of cos^5, by
@@ -193,7 +209,8 @@ fn a_patterned_light_emits_its_integrated_flux() {
             let r2 = (fx - lx).powi(2) + (fy - ly).powi(2) + 1.0;
             let cos = 1.0 / r2.sqrt();
             // L cos^4 * cos_lamp * cos_floor / r^2 dA_lamp dA_floor.
-            want += 100.0 * cos.powi(4) * cos * cos / r2 * (0.25 / (nl * nl) as f64)
+            want += 100.0 * cos.powi(4) * cos * cos / r2
+                * (0.25 / (nl * nl) as f64)
                 * (4.0 / (nf * nf) as f64);
         }
     }
@@ -204,7 +221,10 @@ fn a_patterned_light_emits_its_integrated_flux() {
         .unwrap()
         .replace("lobe light lamp", "void light lamp");
     octree(dir.path(), "plain", &plain);
-    mkpmap(dir.path(), &["-ds", "0.1", "-apd", "p.dpm", "20k", "plain.oct"]);
+    mkpmap(
+        dir.path(),
+        &["-ds", "0.1", "-apd", "p.dpm", "20k", "plain.oct"],
+    );
     let p: f64 = photons(&dir.path().join("p.dpm"))
         .iter()
         .map(|p| p.flux[0] as f64)
@@ -223,7 +243,7 @@ fn ctrl_c_stops_mkpmap_and_leaves_no_files() {
         + FLOOR;
     octree(dir.path(), "big", &scene);
     let before: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-    let mut child = std::process::Command::new(MKPMAP)
+    let child = std::process::Command::new(MKPMAP)
         .args(["-apd", "huge.dpm", "100m", "big.oct"])
         .current_dir(dir.path())
         .stderr(std::process::Stdio::piped())
@@ -256,7 +276,10 @@ fn ctrl_c_stops_mkpmap_and_leaves_no_files() {
 fn no_progress_bar_when_stderr_is_not_a_terminal() {
     let dir = tempfile::tempdir().unwrap();
     octree(dir.path(), "sky", &(port_scene("")));
-    let out = mkpmap(dir.path(), &["-t", "0.01", "-apd", "d.dpm", "2k", "sky.oct"]);
+    let out = mkpmap(
+        dir.path(),
+        &["-t", "0.01", "-apd", "d.dpm", "2k", "sky.oct"],
+    );
     let t = text(&out);
     assert!(t.contains(" emitted, "), "{t}");
     assert!(!t.contains('\r') && !t.contains("\x1b["), "{t:?}");

@@ -33,9 +33,7 @@ fn with_floor(extra: &str) -> World {
 #[test]
 fn big_lights_emit_evenly_from_their_partitions() {
     // A 1 x 1 m downward light just under z = 1: -ds 0.25 cuts it into 4 x 4 cells.
-    let w = with_floor(
-        "void light l 0 0 3 1 1 1\nl polygon lamp 0 0 12 0 0 1 0 1 1 1 1 1 1 0 1\n",
-    );
+    let w = with_floor("void light l 0 0 3 1 1 1\nl polygon lamp 0 0 12 0 0 1 0 1 1 1 1 1 1 0 1\n");
     let plan = EmissionPlan::build(&w, &[], &params(0.25, 1000.0), 7).unwrap();
     assert_eq!(plan.partitions(), 16);
     // Flux pi L A (exact for a flat unmodified light).

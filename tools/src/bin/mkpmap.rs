@@ -5,17 +5,17 @@
 use anyhow::{bail, Context, Result};
 use glam::DVec3;
 use radphoton::photon::distribute::{ModifierFilter, Region};
+use radphoton::photon::distribute::{ProgressHook, ProgressSnapshot};
 use radphoton::photon::port::{PortSide, PortSpec};
 use radphoton::photon::{check, DistribParams, MapRequest, PrecomputeSpec};
 use radphoton::world::{World, WorldOptions};
 use radphoton_storage::MapKind;
 use radphoton_tools::options::{bool_option, ArgCursor};
+use radphoton_tools::progress_bar::{short_count, ProgressBar};
 use radphoton_tools::report;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use radphoton::photon::distribute::{ProgressHook, ProgressSnapshot};
-use radphoton_tools::progress_bar::{short_count, ProgressBar};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
