@@ -271,6 +271,14 @@ pub fn run(
     for w in plan.warnings() {
         log(&format!("warning - {w}"));
     }
+    if params.report_interval > 0.0 {
+        log(&format!(
+            "{} emitting partition(s) of {} source(s) set up in {:.2} s",
+            plan.partitions(),
+            plan.sources().len(),
+            start.elapsed().as_secs_f64()
+        ));
+    }
     let mut tracer = PathTracer::with_plan(world, params.seed, params.shade, plan);
     tracer.max_bounces = params.max_bounces;
     tracer.max_distance = params.max_distance;

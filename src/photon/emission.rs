@@ -130,8 +130,6 @@ struct PdfJob {
     point: DVec3,
     /// Directions of the distribution point towards a distant source.
     distant: bool,
-    /// A port primitive: directions it does not see the source along carry nothing.
-    port: Option<ObjIndex>,
     seed: u64,
 }
 
@@ -214,8 +212,8 @@ impl EmissionPlan {
         let mut shapes: Vec<SourceShape> = Vec::new();
         let mut parts: Vec<Part> = Vec::new();
         let mut jobs: Vec<PdfJob> = Vec::new();
-        // Parts whose flux comes from a distribution: (part, job), flux = integral * area.
-        let mut pending: Vec<(usize, usize)> = Vec::new();
+        // Port partitions and their port primitive, for the occlusion check.
+        let mut port_parts: Vec<(usize, ObjIndex)> = Vec::new();
         let faces = cube_faces(centre, cube);
         let mut face_shapes: Option<usize> = None;
         for (si, s) in sources.iter().enumerate() {
@@ -250,11 +248,9 @@ impl EmissionPlan {
                                 normal: polygon.normal,
                                 point: *centroid,
                                 distant: true,
-                                port: None,
                                 seed: mix64(part_seed ^ f as u64),
                             });
                             for cell in partition(face, size) {
-                                pending.push((parts.len(), job));
                                 parts.push(Part {
                                     source: si,
                                     shape: first + f,
@@ -272,19 +268,24 @@ impl EmissionPlan {
                         for port in ports {
                             let shape = shapes.len();
                             shapes.push(port.shape.clone());
-                            for (k, cell) in partition(&port.shape, size).into_iter().enumerate() {
-                                let (point, _) = cell.centre(&port.shape);
-                                let job = jobs.len();
-                                jobs.push(PdfJob {
-                                    source: si,
-                                    aperture,
-                                    normal: -port.normal,
-                                    point,
-                                    distant: true,
-                                    port: Some(port.prim),
-                                    seed: mix64(part_seed ^ (shape as u64) << 32 ^ k as u64),
-                                });
-                                pending.push((parts.len(), job));
+                            // One distribution per port and source, evaluated at the port's
+                            // centre; each partition keeps the directions it sees the
+                            // source along (below).
+                            let centre = port.shape.centre();
+                            let job = jobs.len();
+                            jobs.push(PdfJob {
+                                source: si,
+                                aperture,
+                                normal: -port.normal,
+                                point: centre,
+                                distant: true,
+                                seed: mix64(part_seed ^ shape as u64),
+                            });
+                            let cells = pdf_grid_cells(&aperture, params);
+                            for cell in
+                                partition(&port.shape, budget_size(&port.shape, size, cells))
+                            {
+                                port_parts.push((parts.len(), port.prim));
                                 parts.push(Part {
                                     source: si,
                                     shape,
@@ -304,7 +305,24 @@ impl EmissionPlan {
                     let index = shapes.len();
                     shapes.push(shape.clone());
                     let spot = s.emitter.spot();
-                    for (k, cell) in partition(shape, size).into_iter().enumerate() {
+                    let cut = match (starts[si].is_some(), spot) {
+                        (false, _) => size,
+                        (true, Some(sp)) => {
+                            let a = Aperture {
+                                axis: sp.aim,
+                                cos_max: 1.0 - sp.solid_angle / (2.0 * PI),
+                            };
+                            budget_size(shape, size, pdf_grid_cells(&a, params))
+                        }
+                        (true, None) => {
+                            let a = Aperture {
+                                axis: DVec3::Z,
+                                cos_max: 0.0,
+                            };
+                            budget_size(shape, size, pdf_grid_cells(&a, params))
+                        }
+                    };
+                    for (k, cell) in partition(shape, cut).into_iter().enumerate() {
                         if starts[si].is_some() {
                             let (point, normal) = cell.centre(shape);
                             let aperture = match spot {
@@ -324,10 +342,8 @@ impl EmissionPlan {
                                 normal,
                                 point,
                                 distant: false,
-                                port: None,
                                 seed: mix64(part_seed ^ k as u64),
                             });
-                            pending.push((parts.len(), job));
                             parts.push(Part {
                                 source: si,
                                 shape: index,
@@ -365,9 +381,36 @@ impl EmissionPlan {
                 }
             }
         }
-        let (pdfs, errors) = build_pdfs(world, &sources, &starts, table.as_ref(), &jobs, params);
-        for (p, j) in pending {
-            parts[p].flux = pdfs[j].integral() * parts[p].cell.area;
+        let (mut pdfs, errors) = build_pdfs(&sources, &starts, table.as_ref(), &jobs, params);
+        // Each port partition keeps the directions in which its centre sees the source.
+        let masks: Vec<Option<DirectionPdf>> = port_parts
+            .par_iter()
+            .map(|&(p, prim)| {
+                let part = &parts[p];
+                let Dirs::Pdf { index, .. } = part.dirs else {
+                    return None;
+                };
+                let shared = &pdfs[index];
+                let (point, _) = part.cell.centre(&shapes[part.shape]);
+                let visible: Vec<bool> = (0..shared.len())
+                    .map(|k| sees_along(world, prim, point, shared.cell_direction(k)))
+                    .collect();
+                (!visible.iter().all(|&v| v)).then(|| shared.masked(|k| visible[k]))
+            })
+            .collect();
+        for (&(p, _), mask) in port_parts.iter().zip(masks) {
+            if let Some(m) = mask {
+                parts[p].dirs = Dirs::Pdf {
+                    index: pdfs.len(),
+                    toward_source: true,
+                };
+                pdfs.push(m);
+            }
+        }
+        for part in &mut parts {
+            if let Dirs::Pdf { index, .. } = part.dirs {
+                part.flux = pdfs[index].integral() * part.cell.area;
+            }
         }
         let mut warnings = Vec::new();
         if let Some((n, first)) = errors {
@@ -483,12 +526,51 @@ impl EmissionPlan {
     }
 }
 
+/// Most distribution cells one emitter's partitions may hold in all (24 bytes each): a
+/// patterned source or a port is partitioned more coarsely than `-ds` asks when its
+/// partitions times the `-dp` grid would exceed this.
+const PDF_CELL_BUDGET: usize = 1 << 23;
+
+fn pdf_grid_cells(aperture: &Aperture, params: &EmissionParams) -> usize {
+    let (nt, np) = crate::source::pdf::grid(aperture, params.pdf_samples);
+    nt as usize * np as usize
+}
+
+/// The partition size for `shape` so that its partitions times `cells` stay within
+/// [`PDF_CELL_BUDGET`].
+fn budget_size(shape: &SourceShape, size: f64, cells: usize) -> f64 {
+    let most = (PDF_CELL_BUDGET / cells.max(1)).max(1);
+    let n = partition(shape, size).len();
+    if n <= most {
+        size
+    } else {
+        // Partitions go as 1/size^2: grow the size until they fit.
+        let mut s = size * (n as f64 / most as f64).sqrt();
+        while partition(shape, s).len() > most {
+            s *= 1.1;
+        }
+        s
+    }
+}
+
+/// Whether a ray from `point` along `dir` escapes the scene (the port `prim` itself aside):
+/// the port partition sees a distant source in that direction.
+fn sees_along(world: &World, prim: ObjIndex, point: DVec3, dir: DVec3) -> bool {
+    let eps = (point.abs().max_element() + 1.0) * 1e-9;
+    let ray = Ray::new(point + dir * eps, dir);
+    world
+        .geometry
+        .intersect_filtered(&ray, f64::INFINITY, &|h| {
+            !(h.scene == 0 && h.mesh.is_none() && h.chain.as_slice() == [prim])
+        })
+        .is_none()
+}
+
 /// First failure count and message of the pattern evaluations, if any failed.
 type EvalErrors = Option<(u64, String)>;
 
 /// Builds the distributions in parallel, one evaluator per worker.
 fn build_pdfs(
-    world: &World,
     sources: &[LightSource],
     starts: &[Option<MaterialRef>],
     table: Option<&ModifierTable>,
@@ -502,7 +584,6 @@ fn build_pdfs(
             |ev, job| {
                 let before = ev.as_ref().map_or(0, |e| e.errors().0);
                 let pdf = build_one(
-                    world,
                     &sources[job.source],
                     starts[job.source],
                     table,
@@ -530,7 +611,6 @@ fn build_pdfs(
 }
 
 fn build_one(
-    world: &World,
     source: &LightSource,
     start: Option<MaterialRef>,
     table: Option<&ModifierTable>,
@@ -540,8 +620,6 @@ fn build_one(
 ) -> DirectionPdf {
     let mut rng = crate::sampling::stream(job.seed, super::trace::PHOTON_DOMAIN ^ 0x0070_6466, 0);
     let radiance = source.emitter.radiance;
-    let geometry = &world.geometry;
-    let eps = (job.point.abs().max_element() + 1.0) * 1e-9;
     DirectionPdf::build(
         job.aperture,
         params.pdf_samples,
@@ -556,15 +634,6 @@ fn build_one(
             };
             if cos <= 0.0 {
                 return Rgb::BLACK;
-            }
-            if let Some(prim) = job.port {
-                let ray = Ray::new(job.point + d * eps, d);
-                let blocked = geometry.intersect_filtered(&ray, f64::INFINITY, &|h| {
-                    !(h.scene == 0 && h.mesh.is_none() && h.chain.as_slice() == [prim])
-                });
-                if blocked.is_some() {
-                    return Rgb::BLACK;
-                }
             }
             let pattern = match (start, table, ev.as_mut()) {
                 (Some(start), Some(table), Some(ev)) => {

@@ -34,9 +34,20 @@ impl Aperture {
 struct PdfCell {
     theta: u32,
     phi: u32,
-    value: Rgb,
+    /// The value (single precision: a photon's colour needs no more).
+    value: [f32; 3],
     /// Cumulative channel mean of values up to and including this cell.
     cdf: f64,
+}
+
+impl PdfCell {
+    fn value(&self) -> Rgb {
+        Rgb::new(
+            self.value[0] as f64,
+            self.value[1] as f64,
+            self.value[2] as f64,
+        )
+    }
 }
 
 /// A sampled emission distribution over an aperture.
@@ -99,7 +110,7 @@ impl DirectionPdf {
                     pdf.cells.push(PdfCell {
                         theta: t,
                         phi: p,
-                        value: v,
+                        value: [v.r as f32, v.g as f32, v.b as f32],
                         cdf: acc,
                     });
                 }
@@ -128,7 +139,44 @@ impl DirectionPdf {
         let x = u[0] * total;
         let k = self.cells.partition_point(|c| c.cdf <= x);
         let c = self.cells[k.min(self.cells.len() - 1)];
-        Some((self.direction(c.theta, c.phi, u[1], u[2]), c.value))
+        Some((self.direction(c.theta, c.phi, u[1], u[2]), c.value()))
+    }
+
+    /// Number of cells with a nonzero value.
+    pub fn len(&self) -> usize {
+        self.cells.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// The direction at the centre of nonzero cell `k`.
+    pub fn cell_direction(&self, k: usize) -> DVec3 {
+        let c = self.cells[k];
+        self.direction(c.theta, c.phi, 0.5, 0.5)
+    }
+
+    /// This distribution with only the nonzero cells `keep` accepts (by their index among
+    /// the nonzero cells): e.g. the directions a port partition sees the source along.
+    pub fn masked(&self, mut keep: impl FnMut(usize) -> bool) -> DirectionPdf {
+        let mut cells = Vec::new();
+        let mut acc = 0.0;
+        let mut sum = Rgb::BLACK;
+        for (k, c) in self.cells.iter().enumerate() {
+            if keep(k) {
+                let v = c.value();
+                acc += v.avg();
+                sum += v;
+                cells.push(PdfCell { cdf: acc, ..*c });
+            }
+        }
+        let d_omega = self.aperture.solid_angle() / (self.n_theta as f64 * self.n_phi as f64);
+        DirectionPdf {
+            cells,
+            integral: sum * d_omega,
+            ..*self
+        }
     }
 
     fn direction(&self, t: u32, p: u32, a: f64, b: f64) -> DVec3 {
