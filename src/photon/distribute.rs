@@ -330,7 +330,7 @@ fn reporter(
     while !done.load(Ordering::Relaxed) {
         std::thread::sleep(Duration::from_millis(50));
         ticks += 1;
-        if let (Some(hook), true) = (&params.on_progress, ticks.is_multiple_of(2)) {
+        if let (Some(hook), true) = (&params.on_progress, ticks % 2 == 1) {
             (hook.0)(&progress.snapshot(start));
         }
         if interval > 0.0 && start.elapsed().as_secs_f64() >= next {

@@ -284,3 +284,30 @@ fn no_progress_bar_when_stderr_is_not_a_terminal() {
     assert!(t.contains(" emitted, "), "{t}");
     assert!(!t.contains('\r') && !t.contains("\x1b["), "{t:?}");
 }
+
+#[cfg(unix)]
+#[test]
+fn a_progress_bar_on_a_terminal() {
+    // `script` gives mkpmap a pseudo-terminal for stderr; skip where it is missing.
+    let Ok(probe) = std::process::Command::new("script").arg("--version").output() else {
+        return;
+    };
+    if !probe.status.success() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    octree(dir.path(), "sky", &port_scene(""));
+    let out = std::process::Command::new("script")
+        .args([
+            "-qc",
+            &format!("{MKPMAP} -apd d.dpm 200k sky.oct"),
+            "/dev/null",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(t.contains("\r[") && t.contains("% pass 1: "), "{t:?}");
+    assert!(dir.path().join("d.dpm").exists());
+}
