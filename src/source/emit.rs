@@ -4,7 +4,8 @@
 //! Local sources emit from a uniform point of their surface, cosine-weighted about the
 //! surface normal (spotlights: uniformly inside the cone, weighted by the cosine). Distant
 //! sources emit from a disc just outside the scene's bounding sphere, facing the source,
-//! toward the scene: their flux is what crosses that disc.
+//! toward the scene: their flux is what crosses that disc. (mkpmap's photons come from
+//! `photon::emission`, which partitions sources and follows their patterns.)
 
 use super::shape::{concentric_disc, cone_direction, mean_cosine_in_cone, SourceShape};
 use super::LightSource;

@@ -6,7 +6,12 @@
 //! * [`LightSource::samples`]: the source cut into partitions no larger than `-ds` times
 //!   their distance, one point per partition (jittered by `-dj`), each with its solid angle.
 //! * [`LightSource::flux`], [`LightSource::sample_emission`] and [`emission_shares`]
-//!   ([`emit`]): what the photon tracer emits from a source, and how often to pick it.
+//!   ([`emit`]): a source's unpatterned flux and a simple emission ray (one disc for distant
+//!   sources). mkpmap emits through `photon::emission` instead, from:
+//! * [`partition`]: emitting surfaces cut into `-ds` cells, and [`pdf`]: emission
+//!   distributions over directions at `-dp` resolution;
+//! * [`photon_emitters`]: the sources plus the distant glows (skies) that only photons
+//!   come from.
 //!
 //! Sources inside instances and meshes are not sources (as in RADIANCE, which only looks at
 //! the top scene); they still glow when seen.
