@@ -289,7 +289,10 @@ fn no_progress_bar_when_stderr_is_not_a_terminal() {
 #[test]
 fn a_progress_bar_on_a_terminal() {
     // `script` gives mkpmap a pseudo-terminal for stderr; skip where it is missing.
-    let Ok(probe) = std::process::Command::new("script").arg("--version").output() else {
+    let Ok(probe) = std::process::Command::new("script")
+        .arg("--version")
+        .output()
+    else {
         return;
     };
     if !probe.status.success() {
