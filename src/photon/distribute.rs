@@ -127,7 +127,6 @@ pub struct ProgressSnapshot {
     pub elapsed: Duration,
 }
 
-
 impl Default for DistribParams {
     fn default() -> DistribParams {
         DistribParams {
@@ -271,15 +270,22 @@ pub fn run(
         }
     }
     let ports = super::port::collect(world, &params.ports)?;
-    let plan = EmissionPlan::build(world, &ports, &params.emission, params.seed).map_err(
-        |e| match e {
+    let plan =
+        EmissionPlan::build(world, &ports, &params.emission, params.seed).map_err(|e| match e {
             EmissionError::NoFlux => DistribError::NoFlux,
             EmissionError::NoPortFlux => DistribError::NoPortFlux,
             e => DistribError::Emission(e),
-        },
-    )?;
+        })?;
     for w in plan.warnings() {
         log(&format!("warning - {w}"));
+    }
+    if params.report_interval > 0.0 {
+        log(&format!(
+            "{} emitting partition(s) of {} source(s) set up in {:.2} s",
+            plan.partitions(),
+            plan.sources().len(),
+            start.elapsed().as_secs_f64()
+        ));
     }
     let mut tracer = PathTracer::with_plan(world, params.seed, params.shade, plan);
     tracer.max_bounces = params.max_bounces;
@@ -333,7 +339,7 @@ fn reporter(
     while !done.load(Ordering::Relaxed) {
         std::thread::sleep(Duration::from_millis(50));
         ticks += 1;
-        if let (Some(hook), true) = (&params.on_progress, ticks % 2 == 0) {
+        if let (Some(hook), true) = (&params.on_progress, ticks % 2 == 1) {
             (hook.0)(&progress.snapshot(start));
         }
         if interval > 0.0 && start.elapsed().as_secs_f64() >= next {

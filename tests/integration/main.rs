@@ -3,11 +3,13 @@
 
 mod bias;
 mod common;
+mod bias;
 mod gather;
 mod gendaylit;
 mod media;
 mod mesh_tools;
 mod mkpmap;
+mod mkpmap_emission;
 mod modifiers;
 mod oconv;
 mod picture_tools;
