@@ -6,18 +6,21 @@
 #
 # Usage: benches/gather.sh [work-dir]   (default: out/gather-bench)
 #   RES=128      picture size of the table runs
-#   AD=128       -ad of the table runs
-#   ANCHOR=1     also run the 512 x 512 -ad 512 speed anchor (minutes on 2 loaded cores)
+#   AD=64        -ad of the table runs
+#   ANCHOR=1     also run the 512 x 512 speed anchor (ANCHOR_AD=512: RADIANCE's -ad; without
+#                an irradiance cache that is about an hour on 2 loaded cores, so a smaller
+#                ANCHOR_AD measures the rate and the time scales with it)
 #   BUILD=0      skip the release build (binaries already in target/release)
 # Error = relative RMS pixel difference and mean relative difference of the brightness
 # against a reference render from independent maps (1M + 1M photons, seed 99, bandwidth
-# 100, -ad 1024), all at RES x RES with -ps 1 (every pixel traced).
+# 100, -ad 512), all at RES x RES with -ps 1 (every pixel traced).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 out="${1:-out/gather-bench}"
 RES="${RES:-128}"
-AD="${AD:-128}"
+AD="${AD:-64}"
+ANCHOR_AD="${ANCHOR_AD:-512}"
 mkdir -p "$out"
 if [ "${BUILD:-1}" != 0 ]; then
     cargo build --release -p radphoton-tools --manifest-path "$root/Cargo.toml"
@@ -50,7 +53,7 @@ fi
 ls -l ./*.gpm ./*.cpm
 
 if [ ! -f ref.hdr ]; then
-    /usr/bin/time -f "reference: %e s" "$bin/rpict" $common -ab 1 -ad 1024 \
+    /usr/bin/time -f "reference: %e s" "$bin/rpict" $common -ab 1 -ad 512 \
         -ap ref.gpm 100 -ap ref.cpm 100 -o ref.hdr cornell.oct
 fi
 "$bin/pvalue" -h -H -d -b ref.hdr > ref.txt
@@ -92,7 +95,7 @@ row "Classic, no photon maps (no caustics)"
 if [ "${ANCHOR:-0}" = 1 ]; then
     echo
     echo "# speed anchor $(date -u)  $(uptime)"
-    /usr/bin/time -f "anchor 512x512 -ab 1 -ad 512 -as 0 -aa 0, bandwidth 50: %e s (user %U s)" \
-        "$bin/rpict" $view -x 512 -y 512 -ab 1 -ad 512 -as 0 -aa 0 -n 2 -t 60 \
+    /usr/bin/time -f "anchor 512x512 -ab 1 -ad $ANCHOR_AD -as 0 -aa 0, bandwidth 50: %e s (user %U s)" \
+        "$bin/rpict" $view -x 512 -y 512 -ab 1 -ad "$ANCHOR_AD" -as 0 -aa 0 -n 2 -t 60 \
         -ap p1m.gpm 50 -ap p1m.cpm 50 -o anchor.hdr cornell.oct
 fi
