@@ -36,7 +36,7 @@ use rayon::prelude::*;
 use crate::block::{encode_block, Compression, EncodedBlock};
 use crate::checksum::checksum64;
 use crate::cleanup::Registered;
-use crate::codec::{dir_flags, rgbe_decode, rgbe_encode};
+use crate::codec::{dir_flags, rgbe_decode, rgbe_encode_dithered};
 use crate::error::{io_err, Error, Result};
 use crate::format::{assemble, IndexEntry, MapHeader, VERSION};
 use crate::morton::KeyBox;
@@ -122,7 +122,13 @@ impl PhotonSink {
         self.buf.push(SpillRec {
             key: 0,
             pos: p.pos,
-            flux: rgbe_encode(p.flux),
+            // Seeded by the photon's position (not its arrival order): deterministic.
+            flux: rgbe_encode_dithered(
+                p.flux,
+                p.pos[0].to_bits()
+                    ^ p.pos[1].to_bits().rotate_left(21)
+                    ^ p.pos[2].to_bits().rotate_left(42),
+            ),
             dir_flags: dir_flags(p.dir, p.flags),
             source: p.source,
         });

@@ -16,7 +16,7 @@
 //! coordinate's magnitude, i.e. 3.0e-8 of the block's extent whatever the scene's scale
 //! (format version 1 kept 32 bits, 1.2e-10: the 8 extra bits per axis were incompressible
 //! noise, 2 of its 11.5 bytes per photon compressed, and finer than f32 world coordinates
-//! wherever a block is smaller than its distance from the origin); flux ≤ 0.5/127.75 ≈ 2⁻⁸ of the largest channel (RGBE was chosen over three f16: 4 bytes instead
+//! wherever a block is smaller than its distance from the origin); flux < 1/127.75 ≈ 2⁻⁷ of the largest channel, rounded up or down at random with the probability of the fraction so a map of equal-flux photons carries no systematic error (RGBE was chosen over three f16: 4 bytes instead
 //! of 6 and RADIANCE's full exponent range, where f16 would underflow per-photon fluxes below
 //! 6e-8 W); direction ≤ 4e-4 rad (0.023°).
 
@@ -154,8 +154,31 @@ pub fn dir_flags(dir: [f32; 3], flags: u8) -> u32 {
     oct_encode(dir) | (((flags & PhotonFlags::STORED) as u32) << 28)
 }
 
-/// RGBE encoding with rounding (RADIANCE truncates): non-finite or negative channels are 0.
+/// RGBE encoding with rounding to nearest (RADIANCE truncates): non-finite or negative
+/// channels are 0. Deterministic rounding gives every photon of equal flux the same error,
+/// which then adds up instead of averaging out: the photon store uses
+/// [`rgbe_encode_dithered`].
 pub fn rgbe_encode(c: [f32; 3]) -> [u8; 4] {
+    rgbe_encode_with(c, 0.5)
+}
+
+/// RGBE encoding whose mantissas are rounded up with probability equal to their fraction,
+/// decided by `seed` (a hash of the photon, so the result does not depend on threads):
+/// the decoded flux is then unbiased over many photons. A map of equal-flux photons (what
+/// mkpmap makes) otherwise carries one systematic rounding error, up to 0.39 %, in every
+/// density estimate.
+pub fn rgbe_encode_dithered(c: [f32; 3], seed: u64) -> [u8; 4] {
+    // Top 53 bits of a SplitMix64 finaliser as a uniform number in [0, 1).
+    let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    rgbe_encode_with(c, (z >> 11) as f64 / (1u64 << 53) as f64)
+}
+
+/// RGBE with mantissas `floor(v * scale + offset)`: 0.5 rounds to nearest, a uniform
+/// `offset` in [0, 1) rounds stochastically.
+fn rgbe_encode_with(c: [f32; 3], offset: f64) -> [u8; 4] {
     let c = c.map(|v| {
         if v.is_finite() && v > 0.0 {
             v as f64
@@ -170,7 +193,8 @@ pub fn rgbe_encode(c: [f32; 3]) -> [u8; 4] {
     // m = mant * 2^e with mant in [0.5, 1): read e from the f64 exponent bits (m is normal).
     let mut e = ((m.to_bits() >> 52) & 0x7ff) as i32 - 1022;
     let mut scale = 2f64.powi(8 - e);
-    if (m * scale).round() >= 256.0 {
+    if (m * scale + offset).floor() >= 256.0 {
+        // Rounds up to the next power of two: one exponent higher, where 256 is 128.
         e += 1;
         scale *= 0.5;
     }
@@ -180,7 +204,7 @@ pub fn rgbe_encode(c: [f32; 3]) -> [u8; 4] {
     if e < -127 {
         return [0; 4];
     }
-    let b = c.map(|v| (v * scale).round().min(255.0) as u8);
+    let b = c.map(|v| (v * scale + offset).floor().min(255.0) as u8);
     [b[0], b[1], b[2], (e + 128) as u8]
 }
 
@@ -255,6 +279,38 @@ mod tests {
     fn record_is_19_bytes_align_1() {
         assert_eq!(std::mem::size_of::<PackedPhoton>(), 19);
         assert_eq!(std::mem::align_of::<PackedPhoton>(), 1);
+    }
+
+    #[test]
+    fn dithered_rgbe_is_unbiased_over_many_photons() {
+        // Equal fluxes halfway between two mantissa steps: rounding to nearest is off by
+        // the same amount for all; dithered, the mean error over n photons has standard
+        // error 0.5 step / sqrt(n) (a step is 1/256..1/128 of the value).
+        let v = [0.3f32 * (1.0 + 1.0 / 512.0), 0.2, 0.1];
+        let n = 20_000u64;
+        let mut sum = [0f64; 3];
+        for i in 0..n {
+            let d = rgbe_decode(rgbe_encode_dithered(v, i));
+            for k in 0..3 {
+                sum[k] += d[k] as f64;
+            }
+        }
+        for k in 0..3 {
+            let mean = sum[k] / n as f64;
+            let rel = (mean / v[k] as f64 - 1.0).abs();
+            // 5 standard errors of 0.5/128/sqrt(n) relative.
+            assert!(
+                rel < 5.0 * 0.5 / 128.0 / (n as f64).sqrt(),
+                "channel {k}: {rel}"
+            );
+        }
+        let nearest = rgbe_decode(rgbe_encode(v));
+        assert!((nearest[0] as f64 / v[0] as f64 - 1.0).abs() > 1e-3);
+        // Every dithered code decodes to a neighbour of the value: within one step.
+        for i in 0..1000 {
+            let d = rgbe_decode(rgbe_encode_dithered([255.9, 1.0, 0.0], i));
+            assert!((d[0] - 255.9).abs() <= 1.0 + 1e-3, "{d:?}");
+        }
     }
 
     #[test]

@@ -219,7 +219,7 @@ fn precision_at_every_scene_scale() {
     }
 }
 
-/// Fluxes from 1e-6 to 1e9 W in one map: RGBE keeps each within 0.5/127.75 of its largest
+/// Fluxes from 1e-6 to 1e9 W in one map: RGBE (dithered rounding: within one mantissa step) keeps each within 1/127.75 of its largest
 /// channel, nothing overflows to infinity or NaN, and the header's average flux is the
 /// mean of the stored fluxes.
 #[test]
@@ -250,7 +250,7 @@ fn fluxes_from_1e_minus_6_to_1e9() {
             }
         }
         assert!(
-            worst <= 0.5 / 127.75 * 1.00001,
+            worst <= 1.0 / 127.75 * 1.00001,
             "relative flux error {worst}"
         );
         let avg = map.header().average_flux;

@@ -158,7 +158,8 @@ fn round_trip_keeps_every_photon_within_its_encoding_bounds() {
             assert!(out.as_slice()[0].dist2 < 9e-14, "{p:?} -> {q:?}");
             assert_eq!((q.source, q.flags), (p.source, p.flags));
             for a in 0..3 {
-                assert!((q.flux[a] - p.flux[a]).abs() <= 0.5 / 127.75 * 1.0001);
+                // Dithered RGBE rounding: within one mantissa step.
+                assert!((q.flux[a] - p.flux[a]).abs() <= 1.0 / 127.75 * 1.0001);
             }
         }
         // Average flux is the mean of the stored (RGBE) fluxes: green and blue are exact.

@@ -15,9 +15,11 @@ pub mod sweep;
 
 use sweep::Row;
 
-/// Largest relative error of a map's total flux in any one run (the quick run's maps hold
-/// 2k-8k photons: the count's Poisson noise alone is 1-2 % there, so 6 % is over 3 sigma).
-pub const MAP_FLUX_MAX: f64 = 0.06;
+/// Largest relative error of a map's total flux in any one run. A furnace path stores a
+/// geometric number of photons (mean rho/(1-rho), variance rho/(1-rho)^2), so a map of N
+/// photons has a relative flux noise of 1/sqrt((1-rho) N): 5 % for rho = 0.8 at the quick
+/// run's 2k photons, and 16 % is over 3 sigma there.
+pub const MAP_FLUX_MAX: f64 = 0.16;
 /// Largest |mean error| of a precomputed map's stored irradiance at bandwidths of 50 and
 /// more (the estimate is known to run about k/(k-2) high, 4 % at 50, 25 % at 10: see
 /// docs/pmapbench.md; smaller bandwidths are reported, not bounded).
@@ -162,7 +164,7 @@ mod tests {
     fn bounds_catch_each_kind_of_error() {
         assert!(check(&[row("photons", stats(0.01, 0.01), None, "ok")]).is_empty());
         assert_eq!(
-            check(&[row("photons", stats(0.1, 0.1), None, "ok")]).len(),
+            check(&[row("photons", stats(0.2, 0.2), None, "ok")]).len(),
             1
         );
         // Precomputed maps are held to their bias, not to the flux bound.
