@@ -286,7 +286,7 @@ mod tests {
         // Equal fluxes halfway between two mantissa steps: rounding to nearest is off by
         // the same amount for all; dithered, the mean error over n photons has standard
         // error 0.5 step / sqrt(n) (a step is 1/256..1/128 of the value).
-        let v = [0.3f32 * (1.0 + 1.0 / 512.0), 0.2, 0.1];
+        let v = [153.5f32 / 512.0, 0.2, 0.1];
         let n = 20_000u64;
         let mut sum = [0f64; 3];
         for i in 0..n {
