@@ -44,7 +44,7 @@ pub enum WorldError {
     Source(String),
     /// A pattern, texture or mixture a surface uses cannot be compiled (RADIANCE stops on
     /// these too: a missing function file, bad arguments, an undefined name).
-    #[error("{0}")]
+    #[error(transparent)]
     Modifier(#[from] ModifierError),
 }
 

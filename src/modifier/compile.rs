@@ -192,12 +192,12 @@ impl Loader<'_> {
         let fn_err = |source| ModifierError::Function {
             at: at.clone(),
             what: what.clone(),
-            source: Box::new(source),
+            cause: Box::new(source),
         };
         let data_err = |source| ModifierError::Data {
             at: at.clone(),
             what: what.clone(),
-            source: Box::new(source),
+            cause: Box::new(source),
         };
         let xf_from = |start: usize, scan: bool| {
             let r = if scan {
@@ -368,7 +368,7 @@ fn finish(prog: &FuncProgram, p: Pending) -> Result<Entry, ModifierError> {
             .map_err(|source| ModifierError::Function {
                 at: p.at.clone(),
                 what: p.what.clone(),
-                source: Box::new(source),
+                cause: Box::new(source),
             })
     };
     // Output functions of data and pictures take the channel's value, or all three values

@@ -1,4 +1,5 @@
-//! Why a pattern, texture or mixture could not be compiled.
+//! Why a pattern, texture or mixture could not be compiled. Each message names the
+//! primitive and includes its cause, so the cause is not chained again.
 
 use crate::func::data::DataError;
 use crate::func::LoadError;
@@ -14,20 +15,18 @@ pub enum ModifierError {
         message: String,
     },
     /// A function file or an expression argument did not load or compile.
-    #[error("{at}: {what}: {source}")]
+    #[error("{at}: {what}: {cause}")]
     Function {
         at: String,
         what: String,
-        #[source]
-        source: Box<LoadError>,
+        cause: Box<LoadError>,
     },
     /// A data file did not load.
-    #[error("{at}: {what}: {source}")]
+    #[error("{at}: {what}: {cause}")]
     Data {
         at: String,
         what: String,
-        #[source]
-        source: Box<DataError>,
+        cause: Box<DataError>,
     },
     /// A picture did not load.
     #[error("{at}: {what}: cannot read picture \"{file}\": {message}")]
@@ -53,5 +52,5 @@ pub enum ModifierError {
     },
     /// The whole function program (all files together) failed to build.
     #[error("function files: {0}")]
-    Program(#[source] Box<LoadError>),
+    Program(Box<LoadError>),
 }

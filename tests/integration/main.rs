@@ -7,6 +7,7 @@ mod mesh_tools;
 mod mkpmap;
 mod modifiers;
 mod oconv;
+mod peer_renders;
 mod picture_tools;
 mod rcalc;
 mod render_core;
