@@ -13,7 +13,9 @@ use crate::accel::{GeomError, LoadError, MemoryLoader, ResourceLoader, SceneGeom
 use crate::geom::{Hit, MaterialRef, MeshId, SceneId};
 use crate::material::{Alternate, ClipSet, Material, MaterialError, Rgb, ShadingFrame};
 use crate::mesh::Mesh;
-use crate::modifier::{Branch, CompileOptions, ModifierError, ModifierEval, ModifierTable, TableRef};
+use crate::modifier::{
+    Branch, CompileOptions, ModifierError, ModifierEval, ModifierTable, TableRef,
+};
 use crate::scene::PrimType;
 use crate::scene::{LoadOptions, Modifier, ObjIndex, Scene, TypeClass};
 use crate::source::{self, LightSource};
@@ -491,6 +493,29 @@ impl World {
         let point = from + sample.dir * dist;
         let normal = source_normal(&src.shape, point, sample.dir);
         self.prim_pattern(src.prim, point, normal, sample.dir, dist, ev)
+    }
+
+    /// The pattern multiplying light source `k`'s emission of a photon leaving `origin`
+    /// along `dir` (RADIANCE's photon map modulates emission by the source's patterns: a
+    /// luminaire's distribution, a sky's brightness). The pattern sees the ray that would
+    /// reach the source: direction `-dir`, arriving at `origin` (distant sources: far away).
+    pub fn emission_pattern(
+        &self,
+        k: usize,
+        origin: DVec3,
+        dir: DVec3,
+        ev: &mut ModifierEval<'_>,
+    ) -> Rgb {
+        let Some(src) = self.sources.get(k).filter(|_| self.source_is_patterned(k)) else {
+            return Rgb::WHITE;
+        };
+        let (point, dist) = if src.is_distant() {
+            (origin - dir * FHUGE, FHUGE)
+        } else {
+            (origin, 0.0)
+        };
+        let normal = source_normal(&src.shape, point, -dir);
+        self.prim_pattern(src.prim, point, normal, -dir, dist, ev)
     }
 
     /// Whether top-scene primitive `prim`'s modifier chain has patterns to evaluate.

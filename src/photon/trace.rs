@@ -171,6 +171,11 @@ impl<'w> PathTracer<'w> {
         };
         // Relative to one emission: choosing this emitter had probability its flux / total.
         flux *= self.total_flux.avg() / e_flux.avg();
+        if self.world.source_is_patterned(si) {
+            // A luminaire's distribution or a sky's brightness modulates the emission.
+            let mut ev = self.world.evaluator();
+            flux *= self.world.emission_pattern(si, origin, dir, &mut ev);
+        }
         let mut ray = Ray::new(origin + dir * self.offset, dir);
         let source = u16::try_from(si).unwrap_or(u16::MAX);
         self.follow(&mut ray, &mut flux, source, &mut rng, deposit)

@@ -34,7 +34,11 @@ fn trace(scene: &str, files: &[(&str, &[u8])], args: &[&str], rays: &[[f64; 6]])
         std::fs::write(d.join(name), bytes).unwrap();
     }
     let out = run_tool(OCONV, &["scene.rad"], d);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     std::fs::write(d.join("scene.oct"), &out.stdout).unwrap();
     let mut all: Vec<&str> = vec!["-h"];
     all.extend_from_slice(args);
@@ -101,7 +105,12 @@ fn colorfunc_checker_and_its_transform() {
         &scene,
         &[],
         AMBIENT,
-        &[down(0.5, 0.0), down(1.5, 0.0), down(1.5, 30.0), down(2.5, 30.0)],
+        &[
+            down(0.5, 0.0),
+            down(1.5, 0.0),
+            down(1.5, 30.0),
+            down(2.5, 30.0),
+        ],
     );
     assert_rgb(&v[0], [0.5, 0.25, 0.125], PRINTED, "x = 0.5");
     assert_rgb(&v[1], [0.1, 0.25, 0.125], PRINTED, "x = 1.5");
@@ -220,10 +229,17 @@ fn texfunc_tilts_the_shading_normal() {
     let v = trace(&scene, &[], &args, &[down(0.0, 0.0), down(0.0, 30.0)]);
     let ratio = v[0][0] / v[1][0];
     let want = 1.0 / 1.25f64.sqrt();
-    assert!((ratio - want).abs() < 1e-4, "tilted/plain {ratio}, expected {want}");
+    assert!(
+        (ratio - want).abs() < 1e-4,
+        "tilted/plain {ratio}, expected {want}"
+    );
     let n = trace(&scene, &[], &["-ab", "0", "-on"], &[down(0.0, 0.0)]);
     let nx = 0.5 / 1.25f64.sqrt();
-    assert!((n[0][0] - nx).abs() < 1e-5 && n[0][1].abs() < 1e-6, "{:?}", n[0]);
+    assert!(
+        (n[0][0] - nx).abs() < 1e-5 && n[0][1].abs() < 1e-6,
+        "{:?}",
+        n[0]
+    );
 }
 
 #[test]
@@ -243,7 +259,10 @@ fn light_source_patterns_follow_direction() {
     let sky = "void brightfunc skyf 2 1+Dz . 0 0\n\
          skyf glow skyglow 0 0 4 1 1 1 0\n\
          skyglow source sky 0 0 4 0 0 1 180\n";
-    let rays = [[0.0, 0.0, 0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.6, 0.0, 0.8]];
+    let rays = [
+        [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0, 0.6, 0.0, 0.8],
+    ];
     let v = trace(sky, &[], &["-ab", "0", "-ov"], &rays);
     assert_rgb(&v[0], [2.0, 2.0, 2.0], PRINTED, "sky at the zenith");
     assert_rgb(&v[1], [1.8, 1.8, 1.8], PRINTED, "sky at 53 degrees");
@@ -310,6 +329,46 @@ fn photons_see_patterned_reflectance_and_mixtures() {
         let f = r as f64 / n as f64;
         // Binomial: sigma = sqrt(p (1 - p) / n) < 0.016 for n > 1000; 4 sigma.
         let sigma = (want * (1.0 - want) / n as f64).sqrt();
-        assert!((f - want).abs() < 4.0 * sigma, "side {side}: {f} vs {want} ({counts:?})");
+        assert!(
+            (f - want).abs() < 4.0 * sigma,
+            "side {side}: {f} vs {want} ({counts:?})"
+        );
+    }
+}
+
+/// A sun whose brightness is modulated by `A1 * Dz` (`D` the direction of a ray toward
+/// it, +z for this overhead sun): every photon carries exactly A1 times the plain sun's
+/// flux, on the same path (the pattern takes no random numbers).
+#[test]
+fn photon_emission_follows_the_source_pattern() {
+    use radphoton::material::ShadeParams;
+    use radphoton::photon::PathTracer;
+    let floor = "void plastic grey 0 0 5 .5 .5 .5 0 0\n\
+        grey polygon floor 0 0 12 -10 -10 0 10 -10 0 10 10 0 -10 10 0\n";
+    let first_fluxes = |sun: &str| -> Vec<(f64, f64)> {
+        let text = format!("{sun}{floor}");
+        let scene = radphoton::scene::load_str(&text, "sun", &Default::default()).unwrap();
+        let world = radphoton::world::World::from_scene(scene).unwrap();
+        let tracer = PathTracer::new(&world, 3, ShadeParams::default()).unwrap();
+        (0..200)
+            .filter_map(|i| {
+                let mut first = None;
+                tracer.trace(i, &mut |d| {
+                    first.get_or_insert((d.pos.x, d.flux.avg()));
+                });
+                first
+            })
+            .collect()
+    };
+    let plain = first_fluxes("void light sun 0 0 3 1000 1000 1000\nsun source s 0 0 4 0 0 1 .5\n");
+    let shaped = first_fluxes(
+        "void brightfunc up 2 A1*Dz . 0 1 .25\n\
+         up light sun 0 0 3 1000 1000 1000\nsun source s 0 0 4 0 0 1 .5\n",
+    );
+    assert!(plain.len() > 50 && plain.len() == shaped.len());
+    for (p, s) in plain.iter().zip(&shaped) {
+        assert_eq!(p.0, s.0, "same path");
+        // Dz differs from 1 by < 1e-5 within the sun's 0.25 degree half angle.
+        assert!((s.1 / p.1 - 0.25).abs() < 1e-5, "{} vs {}", s.1, p.1);
     }
 }

@@ -50,7 +50,11 @@ fn render(peer: &Path, out: &Path, view: &[&str]) -> Picture {
         "rect_fixture.rad",
     ];
     let o = run_tool(OCONV, &files, peer);
-    assert!(o.status.success(), "oconv: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "oconv: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let oct = out.join("patterns.oct");
     std::fs::write(&oct, &o.stdout).unwrap();
     let mut args: Vec<&str> = view.to_vec();
@@ -108,7 +112,9 @@ fn patterns_plan_view_matches_radiance_by_region() {
         return;
     };
     let out = tempfile::tempdir().unwrap();
-    let view = ["-vtl", "-vp", "-4", "2.5", "2.5", "-vd", "0", "0", "-1", "-vu", "-1", "0", "0"];
+    let view = [
+        "-vtl", "-vp", "-4", "2.5", "2.5", "-vd", "0", "0", "-1", "-vu", "-1", "0", "0",
+    ];
     let view = [&view[..], &["-vh", "5", "-vv", "5"]].concat();
     let ours = render(&peer, out.path(), &view);
     let reference = Picture::read(peer.join("ref/patterns_plan.hdr")).unwrap();
@@ -125,7 +131,13 @@ fn patterns_plan_view_matches_radiance_by_region() {
             ("mat8 fnoise3 on yellow", at(1), at(2), disk, 0.35),
             ("mat9 noise colorfunc on yellow", at(2), at(2), disk, 0.35),
             ("floor left", 6.0 / 128.0, 0.5, 4.0 / 128.0, 0.08),
-            ("floor between", 44.0 / 128.0, 44.0 / 128.0, 4.0 / 128.0, 0.08),
+            (
+                "floor between",
+                44.0 / 128.0,
+                44.0 / 128.0,
+                4.0 / 128.0,
+                0.08,
+            ),
             ("floor bottom", 0.5, 122.0 / 128.0, 4.0 / 128.0, 0.08),
         ],
     );
@@ -139,8 +151,8 @@ fn patterns_default_view_matches_radiance_by_region() {
     };
     let out = tempfile::tempdir().unwrap();
     let view = [
-        "-vta", "-vp", "-0.2", "3.07", "2.78", "-vd", "-2.64", "-0.48", "-1.25", "-vh",
-        "66.6667", "-vv", "37.5",
+        "-vta", "-vp", "-0.2", "3.07", "2.78", "-vd", "-2.64", "-0.48", "-1.25", "-vh", "66.6667",
+        "-vv", "37.5",
     ];
     let ours = render(&peer, out.path(), &view);
     let reference = Picture::read(peer.join("ref/patterns_def.hdr")).unwrap();
