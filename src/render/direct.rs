@@ -140,6 +140,7 @@ impl Tracer {
                 && matches!(h.material, MaterialRef::Scene { scene: 0, index } if clip.contains(index));
             let outcome = match entry.map(|e| e.material) {
                 _ if clipped => Some((Rgb::WHITE, ray.dir)),
+                _ if !world.is_plain(h.material) => self.shadow_modified(&h, &frame, src),
                 Some(Material::Antimatter(a)) => {
                     if let ClipAction::Continue(set) = a.hit(&frame, &clip, false) {
                         clip = set;
@@ -168,7 +169,7 @@ impl Tracer {
 
     /// What a shadow ray does at one surface: `None` blocks, else its colour and onward
     /// direction.
-    fn shadow_at(
+    pub(super) fn shadow_at(
         &self,
         entry: Option<MaterialEntry<'_>>,
         frame: &crate::material::ShadingFrame,

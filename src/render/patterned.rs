@@ -72,6 +72,31 @@ impl Tracer {
         Outcome::Value(value, extra)
     }
 
+    /// What a shadow ray does at a patterned or mixed surface: each branch as the plain
+    /// material would, its transmission tinted by the branch's pattern (a patterned `trans`
+    /// or `glass`), weighted by the branch's share; `None` when every branch blocks.
+    pub(super) fn shadow_modified(
+        &self,
+        hit: &Hit,
+        frame: &ShadingFrame,
+        target: &crate::source::LightSource,
+    ) -> Option<(Rgb, glam::DVec3)> {
+        let world = self.world();
+        let branches = {
+            let mut ev = world.evaluator();
+            world.resolve_hit(hit, frame, hit.t, &mut ev)
+        };
+        let mut trans = Rgb::BLACK;
+        let mut dir = None;
+        for b in &branches {
+            if let Some((w, d)) = self.shadow_at(b.entry, &b.frame, target) {
+                trans += w * b.weight;
+                dir.get_or_insert(d);
+            }
+        }
+        dir.map(|d| (trans, d))
+    }
+
     /// The shading normal with the hit's texture perturbation (`rtrace -on`), unflipped.
     /// With a mixture, the perturbation is the branches' weighted mean.
     pub(super) fn perturbed_normal(&self, hit: &Hit, dir: glam::DVec3) -> glam::DVec3 {

@@ -372,3 +372,57 @@ fn photon_emission_follows_the_source_pattern() {
         assert!((s.1 / p.1 - 0.25).abs() < 1e-5, "{} vs {}", s.1, p.1);
     }
 }
+
+/// Patterned, textured and mixed hits with ambient sampling give the same values on one
+/// thread and on two (each hit makes its own evaluator; the rng is per ray).
+#[test]
+fn patterned_renders_do_not_depend_on_threads() {
+    let scene = format!(
+        "void light lamp 0 0 3 10 10 10\n\
+         lamp sphere bulb 0 0 4 0 0 3 .2\n\
+         void plastic red 0 0 5 .8 .1 .1 0 0\n\
+         void texfunc bumps 4 .2*noise3x(Px,Py,Pz) .2*noise3y(Px,Py,Pz) 0 . 0 0\n\
+         bumps plastic blue 0 0 5 .1 .1 .6 .02 .05\n\
+         void mixfunc mix 4 red blue .5+.5*sin(3*Px) . 0 0\n{}\
+         void colorfunc check 4 if(sin(PI*Px),1,.2) .5 .5 . 0 0\n\
+         check plastic wallpaint 0 0 5 .6 .6 .6 0 0\n\
+         wallpaint polygon wall 0 0 12 3 -10 0 3 10 0 3 10 5 3 -10 5\n",
+        floor("mix", "floor", 0.0)
+    );
+    let rays: Vec<[f64; 6]> = (0..40)
+        .map(|i| {
+            let x = -2.0 + 0.1 * f64::from(i);
+            [x, 0.3, 1.0, 0.2, 0.0, -1.0]
+        })
+        .collect();
+    let args = |n: &'static str| ["-ab", "1", "-ad", "16", "-n", n, "-ov"];
+    let one = trace(&scene, &[], &args("1"), &rays);
+    let two = trace(&scene, &[], &args("2"), &rays);
+    assert_eq!(one, two);
+    assert!(one.iter().any(|v| v[0] > 0.0));
+}
+
+/// A shadow ray through a `trans` pane takes the pane's pattern colour: a green colorfunc
+/// on a clear pane passes the plain pane's green and no red or blue.
+#[test]
+fn shadow_rays_through_a_patterned_pane_take_its_colour() {
+    let sun = "void light sun 0 0 3 1000 1000 1000\nsun source s 0 0 4 0 0 1 .5\n";
+    let pane = |m: &str| {
+        format!(
+            "{sun}void colorfunc green 4 0 1 0 . 0 0\n\
+             {m} trans pane_mat 0 0 7 1 1 1 0 0 1 1\n\
+             pane_mat polygon pane 0 0 12 -10 -10 1 10 -10 1 10 10 1 -10 10 1\n"
+        )
+    };
+    let sensor = [[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]];
+    let args = ["-I", "-ab", "0", "-dj", "0", "-ov"];
+    let plain = &trace(&pane("void"), &[], &args, &sensor)[0];
+    let green = &trace(&pane("green"), &[], &args, &sensor)[0];
+    assert!(plain[1] > 0.0, "{plain:?}");
+    assert_rgb(
+        green,
+        [0.0, plain[1], 0.0],
+        PRINTED,
+        "through the green pane",
+    );
+}

@@ -98,7 +98,8 @@ fn compare(ours: &Picture, reference: &Picture, regions: &[(&str, f64, f64, f64,
         for c in 0..3 {
             let ratio = a[c] / b[c];
             report += &format!("{name}[{c}] {ratio:.3}  ");
-            bad |= !((ratio - 1.0).abs() <= tol);
+            // A NaN ratio (an empty region) fails too.
+            bad |= (ratio - 1.0).abs().is_nan() || (ratio - 1.0).abs() > tol;
         }
         report += "\n";
     }
