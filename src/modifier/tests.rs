@@ -726,7 +726,8 @@ fn peer_scenes_with_patterns_compile_and_evaluate() {
         ("ringlight.rad", None),
         ("torus.rad", None),
         ("glass_ill.rad", Some("illum.cal")),
-        ("rect_fixture.rad", Some("source.cal")),
+        // radphoton ships its own lib/source.cal.
+        ("rect_fixture.rad", None),
         ("vase.rad", Some("vase.hdr")),
     ] {
         let files = vec![peer.join("basic.mat"), peer.join(name)];
