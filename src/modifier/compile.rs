@@ -205,7 +205,25 @@ impl Loader<'_> {
             } else {
                 FuncTransform::from_xform_args(&s[start.min(s.len())..])
             };
-            r.map_err(|e| bad(e.to_string()))
+            r.or_else(|e| {
+                // RADIANCE's transforms also take `-i` (iteration), which xform writes
+                // into the modifiers of frozen octrees.
+                let from = if scan {
+                    s.iter()
+                        .skip(start)
+                        .position(|a| a.starts_with('-'))
+                        .map_or(s.len(), |i| start + i)
+                } else {
+                    start.min(s.len())
+                };
+                crate::transform::Transform::from_args(&s[from..])
+                    .map(|t| FuncTransform {
+                        to_local: glam::DAffine3::from_mat4(t.inverse),
+                        scale: 1.0 / t.scale,
+                    })
+                    .map_err(|_| e)
+            })
+            .map_err(|e| bad(e.to_string()))
         };
         let mixer = |name: &str| -> Result<Option<ObjIndex>, ModifierError> {
             if name == "void" {
@@ -486,6 +504,21 @@ fn used_modifiers(
     used
 }
 
+/// Whether a compile failure is a file that cannot be found (rather than bad input).
+fn missing_file(e: &ModifierError) -> bool {
+    match e {
+        ModifierError::Function { cause, .. } => {
+            matches!(**cause, crate::func::LoadError::NotFound(_))
+        }
+        ModifierError::Picture { message, .. } => message.starts_with("not found"),
+        ModifierError::Data { cause, .. } => {
+            let m = cause.to_string();
+            m.contains("not found") || m.contains("No such file") || m.contains("cannot find")
+        }
+        _ => false,
+    }
+}
+
 pub(super) fn compile(
     scenes: &[&[Primitive]],
     meshes: &[&[Primitive]],
@@ -559,6 +592,11 @@ pub(super) fn compile(
         let in_use = used.contains(&(slot, i));
         match e {
             ModifierError::Unsupported { .. } => {
+                warnings.push(format!("{e}; ignored (the material is used without it)"))
+            }
+            // A missing file (RADIANCE's own rev.cal or a photographed sky not copied
+            // along, say): the scene still renders, without that modifier, and says so.
+            e if missing_file(&e) => {
                 warnings.push(format!("{e}; ignored (the material is used without it)"))
             }
             e if in_use => return Err(e),

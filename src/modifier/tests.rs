@@ -571,14 +571,28 @@ m sphere s
 4 0 0 0 1
 ";
     let scene = load_str(text, "err.rad", &LoadOptions::default()).unwrap();
-    let e = ModifierTable::compile(&[&scene.prims], &[], &CompileOptions::default())
+    // A missing file: the modifier is left out with a warning naming it.
+    let t = ModifierTable::compile(&[&scene.prims], &[], &CompileOptions::default()).unwrap();
+    let w = t.warnings().join("\n");
+    assert!(
+        w.contains("err.rad:2") && w.contains("colorfunc \"missing\""),
+        "{w}"
+    );
+    assert!(w.contains("nosuchfile.cal"), "{w}");
+    // Bad input (an undefined name) in a used modifier is an error naming it.
+    let bad = load_str(
+        &text.replace("r g b nosuchfile.cal", "r g b ."),
+        "err.rad",
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    let e = ModifierTable::compile(&[&bad.prims], &[], &CompileOptions::default())
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("err.rad:2") && e.contains("colorfunc \"missing\""),
         "{e}"
     );
-    assert!(e.contains("nosuchfile.cal"), "{e}");
     // Without the sphere nothing uses it: a warning.
     let unused = load_str(
         &text[..text.find("m sphere").unwrap()],
@@ -738,11 +752,13 @@ fn peer_scenes_with_patterns_compile_and_evaluate() {
             missing,
         ) {
             (Ok(t), None) => t,
-            (Err(e), Some(file)) => {
-                assert!(e.to_string().contains(file), "{name}: {e}");
+            (Ok(t), Some(file)) => {
+                // Missing files are warnings: the modifier is left out.
+                let w = t.warnings().join("\n");
+                assert!(w.contains(file), "{name}: {w}");
                 continue;
             }
-            (Ok(_), Some(file)) => panic!("{name}: compiled without {file}"),
+            (Err(e), Some(file)) => panic!("{name}: {e} (expected a warning about {file})"),
             (Err(e), None) => panic!("{name}: {e}"),
         };
         assert!(!table.is_empty() || !table.warnings().is_empty(), "{name}");
@@ -759,12 +775,13 @@ fn peer_scenes_with_patterns_compile_and_evaluate() {
         }
         assert_eq!(ev.errors().0, 0, "{name}: {:?}", ev.errors());
     }
-    // The photographed sky's picture is not part of the suite: a clear error naming it.
+    // The photographed sky's picture is not part of the suite: a warning naming it.
     let files = vec![peer.join("sunset_sky.rad")];
     let scene = crate::scene::load_files(&files, &opts).unwrap();
     let e = ModifierTable::compile(&[&scene.prims], &[], &copts)
-        .unwrap_err()
-        .to_string();
+        .unwrap()
+        .warnings()
+        .join("\n");
     assert!(
         e.contains("sunset.hdr") && e.contains("colorpict \"sunset_pat\""),
         "{e}"

@@ -269,7 +269,9 @@ fn light_source_patterns_follow_direction() {
 }
 
 #[test]
-fn a_missing_function_file_names_the_primitive() {
+fn a_missing_function_file_is_a_warning_naming_the_primitive() {
+    // The scene renders without the pattern (RADIANCE would stop; a scene copied without
+    // RADIANCE's library files still renders here, and says what it left out).
     let scene = format!(
         "void brightfunc lost 2 f nosuchfile.cal 0 0\n\
          lost plastic paint 0 0 5 .5 .5 .5 0 0\n{}",
@@ -283,11 +285,21 @@ fn a_missing_function_file_names_the_primitive() {
     std::fs::write(d.join("scene.oct"), &out.stdout).unwrap();
     let out = run_tool(RTRACE, &["-h", "scene.oct"], d);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{err}");
+    assert!(out.status.success(), "{err}");
     assert!(
         err.contains("scene.rad") && err.contains("lost") && err.contains("nosuchfile.cal"),
         "{err}"
     );
+    let v = trace(
+        &format!(
+            "void brightfunc lost 2 f nosuchfile.cal 0 0\nlost plastic paint 0 0 5 .5 .5 .5 0 0\n{}",
+            floor("paint", "floor", 0.0)
+        ),
+        &[],
+        AMBIENT,
+        &[down(0.0, 0.0)],
+    );
+    assert_rgb(&v[0], [0.5, 0.5, 0.5], PRINTED, "plain material");
 }
 
 /// The photon tracer: a floor under an overhead sun, nothing else, so a photon landing on
