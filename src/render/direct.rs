@@ -162,6 +162,7 @@ impl Tracer {
                 && matches!(h.material, MaterialRef::Scene { scene: 0, index } if clip.contains(index));
             let outcome = match entry.map(|e| e.material) {
                 _ if clipped => Some((Rgb::WHITE, ray.dir)),
+                _ if !world.is_plain(h.material) => self.shadow_modified(&h, &frame, src),
                 Some(Material::Antimatter(a)) => {
                     if let ClipAction::Continue(set) = a.hit(&frame, &clip, false) {
                         clip = set;

@@ -11,6 +11,7 @@ mod mkpmap;
 mod mkpmap_emission;
 mod modifiers;
 mod oconv;
+mod peer_renders;
 mod picture_tools;
 mod pmapbench;
 mod rcalc;

@@ -34,7 +34,11 @@ fn trace(scene: &str, files: &[(&str, &[u8])], args: &[&str], rays: &[[f64; 6]])
         std::fs::write(d.join(name), bytes).unwrap();
     }
     let out = run_tool(OCONV, &["scene.rad"], d);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     std::fs::write(d.join("scene.oct"), &out.stdout).unwrap();
     let mut all: Vec<&str> = vec!["-h"];
     all.extend_from_slice(args);
@@ -101,7 +105,12 @@ fn colorfunc_checker_and_its_transform() {
         &scene,
         &[],
         AMBIENT,
-        &[down(0.5, 0.0), down(1.5, 0.0), down(1.5, 30.0), down(2.5, 30.0)],
+        &[
+            down(0.5, 0.0),
+            down(1.5, 0.0),
+            down(1.5, 30.0),
+            down(2.5, 30.0),
+        ],
     );
     assert_rgb(&v[0], [0.5, 0.25, 0.125], PRINTED, "x = 0.5");
     assert_rgb(&v[1], [0.1, 0.25, 0.125], PRINTED, "x = 1.5");
@@ -220,10 +229,17 @@ fn texfunc_tilts_the_shading_normal() {
     let v = trace(&scene, &[], &args, &[down(0.0, 0.0), down(0.0, 30.0)]);
     let ratio = v[0][0] / v[1][0];
     let want = 1.0 / 1.25f64.sqrt();
-    assert!((ratio - want).abs() < 1e-4, "tilted/plain {ratio}, expected {want}");
+    assert!(
+        (ratio - want).abs() < 1e-4,
+        "tilted/plain {ratio}, expected {want}"
+    );
     let n = trace(&scene, &[], &["-ab", "0", "-on"], &[down(0.0, 0.0)]);
     let nx = 0.5 / 1.25f64.sqrt();
-    assert!((n[0][0] - nx).abs() < 1e-5 && n[0][1].abs() < 1e-6, "{:?}", n[0]);
+    assert!(
+        (n[0][0] - nx).abs() < 1e-5 && n[0][1].abs() < 1e-6,
+        "{:?}",
+        n[0]
+    );
 }
 
 #[test]
@@ -243,14 +259,19 @@ fn light_source_patterns_follow_direction() {
     let sky = "void brightfunc skyf 2 1+Dz . 0 0\n\
          skyf glow skyglow 0 0 4 1 1 1 0\n\
          skyglow source sky 0 0 4 0 0 1 180\n";
-    let rays = [[0.0, 0.0, 0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.6, 0.0, 0.8]];
+    let rays = [
+        [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0, 0.6, 0.0, 0.8],
+    ];
     let v = trace(sky, &[], &["-ab", "0", "-ov"], &rays);
     assert_rgb(&v[0], [2.0, 2.0, 2.0], PRINTED, "sky at the zenith");
     assert_rgb(&v[1], [1.8, 1.8, 1.8], PRINTED, "sky at 53 degrees");
 }
 
 #[test]
-fn a_missing_function_file_names_the_primitive() {
+fn a_missing_function_file_is_a_warning_naming_the_primitive() {
+    // The scene renders without the pattern (RADIANCE would stop; a scene copied without
+    // RADIANCE's library files still renders here, and says what it left out).
     let scene = format!(
         "void brightfunc lost 2 f nosuchfile.cal 0 0\n\
          lost plastic paint 0 0 5 .5 .5 .5 0 0\n{}",
@@ -264,11 +285,21 @@ fn a_missing_function_file_names_the_primitive() {
     std::fs::write(d.join("scene.oct"), &out.stdout).unwrap();
     let out = run_tool(RTRACE, &["-h", "scene.oct"], d);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{err}");
+    assert!(out.status.success(), "{err}");
     assert!(
         err.contains("scene.rad") && err.contains("lost") && err.contains("nosuchfile.cal"),
         "{err}"
     );
+    let v = trace(
+        &format!(
+            "void brightfunc lost 2 f nosuchfile.cal 0 0\nlost plastic paint 0 0 5 .5 .5 .5 0 0\n{}",
+            floor("paint", "floor", 0.0)
+        ),
+        &[],
+        AMBIENT,
+        &[down(0.0, 0.0)],
+    );
+    assert_rgb(&v[0], [0.5, 0.5, 0.5], PRINTED, "plain material");
 }
 
 /// The photon tracer: a floor under an overhead sun, nothing else, so a photon landing on
@@ -310,6 +341,100 @@ fn photons_see_patterned_reflectance_and_mixtures() {
         let f = r as f64 / n as f64;
         // Binomial: sigma = sqrt(p (1 - p) / n) < 0.016 for n > 1000; 4 sigma.
         let sigma = (want * (1.0 - want) / n as f64).sqrt();
-        assert!((f - want).abs() < 4.0 * sigma, "side {side}: {f} vs {want} ({counts:?})");
+        assert!(
+            (f - want).abs() < 4.0 * sigma,
+            "side {side}: {f} vs {want} ({counts:?})"
+        );
     }
+}
+
+/// A sun whose brightness is modulated by `A1 * Dz` (`D` the direction of a ray toward
+/// it, +z for this overhead sun): every photon carries exactly A1 times the plain sun's
+/// flux, on the same path (the pattern takes no random numbers).
+#[test]
+fn photon_emission_follows_the_source_pattern() {
+    use radphoton::material::ShadeParams;
+    use radphoton::photon::PathTracer;
+    let floor = "void plastic grey 0 0 5 .5 .5 .5 0 0\n\
+        grey polygon floor 0 0 12 -10 -10 0 10 -10 0 10 10 0 -10 10 0\n";
+    let first_fluxes = |sun: &str| -> Vec<(f64, f64)> {
+        let text = format!("{sun}{floor}");
+        let scene = radphoton::scene::load_str(&text, "sun", &Default::default()).unwrap();
+        let world = radphoton::world::World::from_scene(scene).unwrap();
+        let tracer = PathTracer::new(&world, 3, ShadeParams::default()).unwrap();
+        (0..200)
+            .filter_map(|i| {
+                let mut first = None;
+                tracer.trace(i, &mut |d| {
+                    first.get_or_insert((d.pos.x, d.flux.avg()));
+                });
+                first
+            })
+            .collect()
+    };
+    let plain = first_fluxes("void light sun 0 0 3 1000 1000 1000\nsun source s 0 0 4 0 0 1 .5\n");
+    let shaped = first_fluxes(
+        "void brightfunc up 2 A1*Dz . 0 1 .25\n\
+         up light sun 0 0 3 1000 1000 1000\nsun source s 0 0 4 0 0 1 .5\n",
+    );
+    assert!(plain.len() > 50 && plain.len() == shaped.len());
+    for (p, s) in plain.iter().zip(&shaped) {
+        assert_eq!(p.0, s.0, "same path");
+        // Dz differs from 1 by < 1e-5 within the sun's 0.25 degree half angle.
+        assert!((s.1 / p.1 - 0.25).abs() < 1e-5, "{} vs {}", s.1, p.1);
+    }
+}
+
+/// Patterned, textured and mixed hits with ambient sampling give the same values on one
+/// thread and on two (each hit makes its own evaluator; the rng is per ray).
+#[test]
+fn patterned_renders_do_not_depend_on_threads() {
+    let scene = format!(
+        "void light lamp 0 0 3 10 10 10\n\
+         lamp sphere bulb 0 0 4 0 0 3 .2\n\
+         void plastic red 0 0 5 .8 .1 .1 0 0\n\
+         void texfunc bumps 4 .2*noise3x(Px,Py,Pz) .2*noise3y(Px,Py,Pz) 0 . 0 0\n\
+         bumps plastic blue 0 0 5 .1 .1 .6 .02 .05\n\
+         void mixfunc mix 4 red blue .5+.5*sin(3*Px) . 0 0\n{}\
+         void colorfunc check 4 if(sin(PI*Px),1,.2) .5 .5 . 0 0\n\
+         check plastic wallpaint 0 0 5 .6 .6 .6 0 0\n\
+         wallpaint polygon wall 0 0 12 3 -10 0 3 10 0 3 10 5 3 -10 5\n",
+        floor("mix", "floor", 0.0)
+    );
+    let rays: Vec<[f64; 6]> = (0..40)
+        .map(|i| {
+            let x = -2.0 + 0.1 * f64::from(i);
+            [x, 0.3, 1.0, 0.2, 0.0, -1.0]
+        })
+        .collect();
+    let args = |n: &'static str| ["-ab", "1", "-ad", "16", "-n", n, "-ov"];
+    let one = trace(&scene, &[], &args("1"), &rays);
+    let two = trace(&scene, &[], &args("2"), &rays);
+    assert_eq!(one, two);
+    assert!(one.iter().any(|v| v[0] > 0.0));
+}
+
+/// A shadow ray through a `trans` pane takes the pane's pattern colour: a green colorfunc
+/// on a clear pane passes the plain pane's green and no red or blue.
+#[test]
+fn shadow_rays_through_a_patterned_pane_take_its_colour() {
+    let sun = "void light sun 0 0 3 1000 1000 1000\nsun source s 0 0 4 0 0 1 .5\n";
+    let pane = |m: &str| {
+        format!(
+            "{sun}void colorfunc green 4 0 1 0 . 0 0\n\
+             {m} trans pane_mat 0 0 7 1 1 1 0 0 1 1\n\
+             pane_mat polygon pane 0 0 12 -10 -10 1 10 -10 1 10 10 1 -10 10 1\n"
+        )
+    };
+    let sensor = [[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]];
+    let args = ["-I", "-ab", "0", "-dj", "0", "-ov"];
+    let plain = &trace(&pane("void"), &[], &args, &sensor)[0];
+    let green = &trace(&pane("green"), &[], &args, &sensor)[0];
+    assert!(plain[1] > 0.0, "{plain:?}");
+    assert_rgb(
+        green,
+        [0.0, plain[1], 0.0],
+        PRINTED,
+        "through the green pane",
+    );
 }
