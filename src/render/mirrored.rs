@@ -41,7 +41,12 @@ impl Tracer {
                 ..MirrorSplit::default()
             };
         }
-        self.split(*ray, &RayState::primary(false, &self.params().medium), &mut rng, 0)
+        self.split(
+            *ray,
+            &RayState::primary(false, &self.params().medium),
+            &mut rng,
+            0,
+        )
     }
 
     fn split(&self, ray: Ray, st: &RayState, rng: &mut SampleRng, depth: i32) -> MirrorSplit {

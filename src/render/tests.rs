@@ -421,7 +421,11 @@ fn patterns_resolve_to_their_material_and_are_evaluated() {
         "void brightfunc dim 2 0.5 . 0 0\ndim plastic paint 0 0 5 .5 .5 .5 0 0\n\
          paint sphere ball 0 0 4 0 0 0 1\n",
     );
-    assert!(w.warnings.iter().all(|m| !m.contains("dim")), "{:?}", w.warnings);
+    assert!(
+        w.warnings.iter().all(|m| !m.contains("dim")),
+        "{:?}",
+        w.warnings
+    );
     assert!(!w.is_plain(crate::geom::MaterialRef::Scene { scene: 0, index: 1 }));
     let e = w
         .material(crate::geom::MaterialRef::Scene { scene: 0, index: 1 })

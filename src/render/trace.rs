@@ -241,7 +241,10 @@ impl Tracer {
                 if aft.is_finite() {
                     // Nothing nearer than the aft plane: black, seen through the medium.
                     self.push_segment(&mut segments, &ray, aft - travelled, &medium);
-                    return (self.fold_segments(Rgb::BLACK, &segments, rng), f64::INFINITY);
+                    return (
+                        self.fold_segments(Rgb::BLACK, &segments, rng),
+                        f64::INFINITY,
+                    );
                 }
                 let v = self.escape(ray.dir, st);
                 self.push_segment(&mut segments, &ray, f64::INFINITY, &medium);
@@ -267,9 +270,8 @@ impl Tracer {
                 }
             }
             // Patterns, textures and mixtures (patterned.rs); plain hits go on below.
-            let modified = (!self.world.is_plain(hit.material)).then(|| {
-                self.shade_modified(&hit, &frame, travelled + hit.t, st, rng, &mut clip)
-            });
+            let modified = (!self.world.is_plain(hit.material))
+                .then(|| self.shade_modified(&hit, &frame, travelled + hit.t, st, rng, &mut clip));
             let mut entry = match modified {
                 Some(_) => None,
                 None => plain_entry,

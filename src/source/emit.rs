@@ -127,66 +127,28 @@ fn bounding_sphere(b: &Aabb) -> (DVec3, f64) {
     ((lo + hi) * 0.5, ((hi - lo).length() * 0.5).max(1e-6))
 }
 
-/// A point uniform over the emitting surface, and the outward (emitting) normal there.
+/// A point uniform over the emitting surface, and the outward (emitting) normal there:
+/// the partition parametrisation ([`super::partition::surface_point`]), with polygons'
+/// points outside the polygon rejected, driven by a hash of `(s, t)` so the result stays a
+/// function of the given numbers.
 fn surface_point(shape: &SourceShape, s: f64, t: f64) -> (DVec3, DVec3) {
-    match shape {
-        SourceShape::Polygon {
-            polygon,
-            centroid,
-            u,
-            v,
-            umin,
-            umax,
-            vmin,
-            vmax,
-            ..
-        } => {
-            // Rejection over the bounding rectangle, driven by a hash of (s, t) so the
-            // result stays a function of the given numbers.
-            let mut a = s;
-            let mut b = t;
-            for k in 0..64u64 {
-                let p =
-                    *centroid + *u * (umin + a * (umax - umin)) + *v * (vmin + b * (vmax - vmin));
-                if polygon.contains(p) {
-                    return (p, polygon.normal);
-                }
-                let h = crate::sampling::mix64(a.to_bits() ^ b.to_bits().rotate_left(17) ^ k);
-                a = (h >> 11) as f64 / (1u64 << 53) as f64;
-                b = (crate::sampling::mix64(h) >> 11) as f64 / (1u64 << 53) as f64;
-            }
-            (*centroid, polygon.normal)
+    let SourceShape::Polygon {
+        polygon, centroid, ..
+    } = shape
+    else {
+        return super::partition::surface_point(shape, s, t);
+    };
+    let (mut a, mut b) = (s, t);
+    for k in 0..64u64 {
+        let (p, n) = super::partition::surface_point(shape, a, b);
+        if polygon.contains(p) {
+            return (p, n);
         }
-        SourceShape::Sphere { centre, radius } => {
-            let n = crate::sampling::uniform_sphere(s, t);
-            (*centre + n * *radius, n)
-        }
-        SourceShape::Ring {
-            centre,
-            normal,
-            inner,
-            outer,
-        } => {
-            let r = (inner * inner + s * (outer * outer - inner * inner)).sqrt();
-            let phi = 2.0 * PI * t;
-            let (e1, e2) = crate::sampling::basis(*normal);
-            (*centre + (e1 * phi.cos() + e2 * phi.sin()) * r, *normal)
-        }
-        SourceShape::Cylinder {
-            base,
-            axis,
-            length,
-            radius,
-            inward,
-        } => {
-            let phi = 2.0 * PI * t;
-            let (e1, e2) = crate::sampling::basis(*axis);
-            let radial = e1 * phi.cos() + e2 * phi.sin();
-            let n = if *inward { -radial } else { radial };
-            (*base + *axis * (s * length) + radial * *radius, n)
-        }
-        SourceShape::Distant { direction, .. } => (DVec3::ZERO, -*direction),
+        let h = crate::sampling::mix64(a.to_bits() ^ b.to_bits().rotate_left(17) ^ k);
+        a = (h >> 11) as f64 / (1u64 << 53) as f64;
+        b = (crate::sampling::mix64(h) >> 11) as f64 / (1u64 << 53) as f64;
     }
+    (*centroid, polygon.normal)
 }
 
 /// Mean of max(0, cos(normal, d)) over directions d uniform in a spotlight's cone about

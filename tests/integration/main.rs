@@ -1,8 +1,8 @@
 //! Integration tests: the command-line programs run on small scenes, as a user would.
 //! (Registered as a test of the `radphoton-tools` package so the binaries are at hand.)
 
-mod common;
 mod bias;
+mod common;
 mod gather;
 mod gendaylit;
 mod media;
