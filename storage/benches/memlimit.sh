@@ -6,10 +6,11 @@
 # kNN run is started inside it, and the group is removed afterwards. Skips (exit 0) where
 # the group cannot be created.
 #
-# Usage: storage/benches/memlimit.sh [N photons (default 1e7)] [limit MiB (default 64)]
+# Usage: [QUERIES=20000] storage/benches/memlimit.sh [N photons (default 1e7)] [limit MiB (default 64)]
 set -euo pipefail
 N="${1:-10000000}"
 LIMIT_MIB="${2:-64}"
+QUERIES="${QUERIES:-20000}"
 cd "$(dirname "$0")/../.."
 DIR="${PMAP_BENCH_DIR:-target/pmapbench}"
 mkdir -p "$DIR"
@@ -42,7 +43,7 @@ for enc in raw zstd:3+shuffle; do
         # starts cold and must fault the map in under the limit.
         sync; echo 1 > /proc/sys/vm/drop_caches 2>/dev/null || true
         out=$(sh -c 'echo $$ > "$1/cgroup.procs"; shift; exec "$@"' sh "$cg" \
-            "$BIN" knn "$map" 50 200000 1 $((cache_mib << 20)))
+            "$BIN" knn "$map" 50 "$QUERIES" 1 $((cache_mib << 20)))
         qps=$(echo "$out" | grep -o '[0-9.]* queries/s' | head -1 | cut -d' ' -f1)
         peak=$(( $(cat "$cg/memory.max_usage_in_bytes") >> 20 ))
         hits=$(cat "$cg/memory.failcnt")
