@@ -82,7 +82,10 @@ fn benches(c: &mut Criterion) {
     let tree = baseline::KdTree::new((0..N).map(|i| photon(i).pos).collect());
     let queries: Vec<[f64; 3]> = (0..1000u64).map(|i| photon(1 << 40 | i).pos).collect();
 
-    // The baseline must agree with the map before its speed means anything.
+    // The baseline must agree with the map before its speed means anything. Stored positions
+    // are within 3.0e-8 of their block's extent per axis (format 2), at most 4 m here, so a
+    // squared distance d^2 (d below 0.5 m for k = 50) differs by at most 2 d sqrt(3) 1.2e-7
+    // + (sqrt(3) 1.2e-7)^2 < 2.1e-7.
     let (mut out, mut heap) = (Neighbours::new(), Vec::new());
     for &q in &queries[..20] {
         raw.knn(q, 50, f64::INFINITY, |_| true, &mut out).unwrap();
@@ -95,7 +98,7 @@ fn benches(c: &mut Criterion) {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(
-            d.len() == e.len() && worst < 1e-9,
+            d.len() == e.len() && worst < 2.1e-7,
             "baseline disagrees at {q:?}: {worst} {:?} {:?}",
             &d[..3],
             &e[..3]
