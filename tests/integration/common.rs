@@ -35,3 +35,49 @@ pub fn run_tool(exe: &str, args: &[&str], dir: &std::path::Path) -> Output {
         .output()
         .unwrap_or_else(|e| panic!("cannot start {exe}: {e}"))
 }
+
+/// Runs one of our programs in `dir` with `input` on its standard input (fed from a thread,
+/// so a program that writes before it has read everything cannot deadlock).
+#[allow(dead_code)]
+pub fn run_tool_with_input(
+    exe: &str,
+    args: &[&str],
+    input: &[u8],
+    dir: &std::path::Path,
+) -> Output {
+    use std::io::Write;
+    use std::process::Stdio;
+    let mut child = Command::new(exe)
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {exe}: {e}"));
+    let mut stdin = child.stdin.take().unwrap();
+    let input = input.to_vec();
+    let feeder = std::thread::spawn(move || {
+        let _ = stdin.write_all(&input);
+    });
+    let out = child.wait_with_output().unwrap();
+    feeder.join().unwrap();
+    out
+}
+
+/// Writes `scene` as scene.rad into a new temporary folder and compiles it to scene.oct with
+/// our oconv; returns the folder (kept alive by the caller) and the octree's path.
+#[allow(dead_code)]
+pub fn scene_octree(scene: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.rad"), scene).unwrap();
+    let out = run_tool(env!("CARGO_BIN_EXE_oconv"), &["scene.rad"], dir.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let oct = dir.path().join("scene.oct");
+    std::fs::write(&oct, &out.stdout).unwrap();
+    (dir, oct)
+}

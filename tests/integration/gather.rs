@@ -4,9 +4,8 @@
 
 use radphoton_storage::{CacheOptions, PhotonMap};
 use std::f64::consts::PI;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 const OCONV: &str = env!("CARGO_BIN_EXE_oconv");
 const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
@@ -24,21 +23,7 @@ fn stderr(o: &Output) -> String {
 }
 
 fn run(exe: &str, args: &[&str], input: &[u8], dir: &Path) -> Output {
-    let mut child = Command::new(exe)
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {exe}: {e}"));
-    let mut stdin = child.stdin.take().unwrap();
-    let input = input.to_vec();
-    let writer = std::thread::spawn(move || {
-        let _ = stdin.write_all(&input);
-    });
-    let out = child.wait_with_output().unwrap();
-    writer.join().unwrap();
+    let out = crate::common::run_tool_with_input(exe, args, input, dir);
     out
 }
 

@@ -4,9 +4,8 @@
 
 use crate::common::{peer_dir, run_tool};
 use radphoton::picture::Picture;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Output};
 
 const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
 const RPICT: &str = env!("CARGO_BIN_EXE_rpict");
@@ -43,35 +42,11 @@ fn boxed(m: &str, name: &str, lo: [f64; 3], hi: [f64; 3]) -> String {
 }
 
 fn octree(scene: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("scene.rad"), scene).unwrap();
-    let out = run_tool(OCONV, &["scene.rad"], dir.path());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let oct = dir.path().join("scene.oct");
-    std::fs::write(&oct, &out.stdout).unwrap();
-    (dir, oct)
+    crate::common::scene_octree(scene)
 }
 
 fn rtrace(args: &[&str], input: &str, dir: &Path) -> Vec<[f64; 3]> {
-    let mut child = Command::new(RTRACE)
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let input = input.as_bytes().to_vec();
-    let feeder = std::thread::spawn(move || {
-        let _ = stdin.write_all(&input);
-    });
-    let out: Output = child.wait_with_output().unwrap();
-    feeder.join().unwrap();
+    let out: Output = crate::common::run_tool_with_input(RTRACE, args, input.as_bytes(), dir);
     assert!(
         out.status.success(),
         "rtrace: {}",

@@ -6,29 +6,14 @@
 use crate::rtrace::scene_octree;
 use radphoton::picture::Picture;
 use std::f64::consts::PI;
-use std::io::Write;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
 const RPICT: &str = env!("CARGO_BIN_EXE_rpict");
 
 fn run(exe: &str, args: &[&str], input: &[u8], dir: &Path) -> Output {
-    let mut child = Command::new(exe)
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let input = input.to_vec();
-    let feeder = std::thread::spawn(move || {
-        let _ = stdin.write_all(&input);
-    });
-    let out = child.wait_with_output().unwrap();
-    feeder.join().unwrap();
+    let out = crate::common::run_tool_with_input(exe, args, input, dir);
     assert!(
         out.status.success(),
         "{exe} {args:?} failed: {}",

@@ -1,14 +1,12 @@
 //! rtrace on small scenes: option errors, input formats, every -o letter, binary and RGBE
 //! output, the header, -defaults against RADIANCE's, and determinism over thread counts.
 
-use crate::common::{run_tool, shared_dir};
+use crate::common::shared_dir;
 use radphoton::picture::Picture;
-use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Output};
 
 const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
-const OCONV: &str = env!("CARGO_BIN_EXE_oconv");
 
 /// A glowing floor (radiance 1 2 3) at z = 0 with a grey plastic wall at x = 5.
 const SCENE: &str = "\
@@ -18,38 +16,10 @@ void plastic grey 0 0 5 .5 .5 .5 0 0
 grey polygon wall 0 0 12 5 -10 0 5 10 0 5 10 10 5 -10 10
 ";
 
-/// Writes the scene and its octree into a temporary folder.
-pub fn scene_octree(scene: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("scene.rad"), scene).unwrap();
-    let out = run_tool(OCONV, &["scene.rad"], dir.path());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let oct = dir.path().join("scene.oct");
-    std::fs::write(&oct, &out.stdout).unwrap();
-    (dir, oct)
-}
+pub use crate::common::scene_octree;
 
 fn rtrace(args: &[&str], input: &[u8], dir: &Path) -> Output {
-    let mut child = Command::new(RTRACE)
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let input = input.to_vec();
-    let feeder = std::thread::spawn(move || {
-        let _ = stdin.write_all(&input);
-    });
-    let out = child.wait_with_output().unwrap();
-    feeder.join().unwrap();
-    out
+    crate::common::run_tool_with_input(RTRACE, args, input, dir)
 }
 
 fn ok(o: Output) -> Output {
