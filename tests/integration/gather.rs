@@ -23,8 +23,7 @@ fn stderr(o: &Output) -> String {
 }
 
 fn run(exe: &str, args: &[&str], input: &[u8], dir: &Path) -> Output {
-    let out = crate::common::run_tool_with_input(exe, args, input, dir);
-    out
+    crate::common::run_tool_with_input(exe, args, input, dir)
 }
 
 fn octree(dir: &Path, name: &str, scene: &str) -> PathBuf {
