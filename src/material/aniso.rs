@@ -5,7 +5,8 @@
 
 use super::args::ArgCheck;
 use super::color::Rgb;
-use super::frame::{cosine_direction, Oriented, ShadingFrame, FTINY};
+use super::diffuse::DiffuseTerms;
+use super::frame::{Oriented, ShadingFrame, FTINY};
 use super::scatter::{
     lobe_samples, roulette, AmbientLobe, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
     ShadeParams, SpawnKind, SpecularRay,
@@ -193,14 +194,8 @@ impl Aniso {
             return PhotonScatter::absorbed();
         }
         let s = self.prepare(frame, params);
-        let avg = s.mcolor.avg();
-        let weights = [
-            s.scolor.avg(),
-            avg * s.tspec,
-            avg * s.rdiff.max(0.0),
-            avg * s.tdiff,
-        ];
-        let store = weights[2] > FTINY || weights[3] > FTINY;
+        let d = s.diffuse_terms();
+        let (weights, store) = d.photon_weights(s.tspec);
         let outcome = match roulette(rng.gen(), &weights) {
             None => PhotonOutcome::Absorbed,
             Some(0) => match s.lobe.and_then(|l| {
@@ -225,18 +220,8 @@ impl Aniso {
                 },
                 None => PhotonOutcome::Absorbed,
             },
-            Some(2) => PhotonOutcome::Scattered {
-                dir: cosine_direction(s.o.pnorm, rng.gen(), rng.gen()),
-                flux: s.mcolor.normalized_to_avg(),
-                path: PhotonPath::DiffuseReflection,
-                medium: Medium::Inherit,
-            },
-            Some(_) => PhotonOutcome::Scattered {
-                dir: cosine_direction(-s.o.pnorm, rng.gen(), rng.gen()),
-                flux: s.mcolor.normalized_to_avg(),
-                path: PhotonPath::DiffuseTransmission,
-                medium: Medium::Inherit,
-            },
+            Some(2) => d.diffuse_photon(false, rng),
+            Some(_) => d.diffuse_photon(true, rng),
         };
         PhotonScatter { store, outcome }
     }
@@ -336,30 +321,20 @@ impl AnisoShade {
     }
 
     pub fn ambient(&self) -> Vec<AmbientLobe> {
-        let mut lobes = Vec::new();
-        if self.rdiff > FTINY {
-            let mut w = self.mcolor * self.rdiff;
-            if self.refl_below {
-                w += self.scolor;
-            }
-            lobes.push(AmbientLobe {
-                weight: w,
-                normal: self.o.pnorm,
-                transmitted: false,
-            });
+        self.diffuse_terms().ambient_lobes()
+    }
+
+    /// The diffuse terms shared with the other Ward-family shade ([`DiffuseTerms`]).
+    fn diffuse_terms(&self) -> DiffuseTerms {
+        DiffuseTerms {
+            mcolor: self.mcolor,
+            scolor: self.scolor,
+            rdiff: self.rdiff,
+            trans: self.trans,
+            tdiff: self.tdiff,
+            refl_below: self.refl_below,
+            trans_below: self.trans_below,
+            pnorm: self.o.pnorm,
         }
-        if self.tdiff > FTINY {
-            let t = if self.trans_below {
-                self.trans
-            } else {
-                self.tdiff
-            };
-            lobes.push(AmbientLobe {
-                weight: self.mcolor * t,
-                normal: -self.o.pnorm,
-                transmitted: true,
-            });
-        }
-        lobes
     }
 }

@@ -51,6 +51,7 @@ mod antimatter;
 mod args;
 mod color;
 mod dielectric;
+mod diffuse;
 mod error;
 mod frame;
 mod glass;
