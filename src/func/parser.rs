@@ -344,43 +344,39 @@ impl<'a> Parser<'a> {
     }
 
     fn e1(&mut self) -> Result<Expr, LoadError> {
-        let mut left = self.e2()?;
-        let mut chain = 0;
-        loop {
-            let op = match self.tok {
-                Tok::Punct('+') => BinOp::Add,
-                Tok::Punct('-') => BinOp::Sub,
-                _ => {
-                    self.depth -= chain;
-                    return Ok(left);
-                }
-            };
-            self.deeper()?;
-            chain += 1;
-            self.advance()?;
-            let right = self.e2()?;
-            left = Expr::Binary(op, Box::new(left), Box::new(right));
-        }
+        self.left_assoc(Self::e2, |t| match t {
+            Tok::Punct('+') => Some(BinOp::Add),
+            Tok::Punct('-') => Some(BinOp::Sub),
+            _ => None,
+        })
     }
 
     fn e2(&mut self) -> Result<Expr, LoadError> {
-        let mut left = self.e3()?;
+        self.left_assoc(Self::e3, |t| match t {
+            Tok::Punct('*') => Some(BinOp::Mul),
+            Tok::Punct('/') => Some(BinOp::Div),
+            _ => None,
+        })
+    }
+
+    /// A left-associative chain `operand (op operand)*` of the operators `op_of` names; each
+    /// link counts as one nesting level while the chain is read.
+    fn left_assoc(
+        &mut self,
+        operand: fn(&mut Self) -> Result<Expr, LoadError>,
+        op_of: fn(&Tok) -> Option<BinOp>,
+    ) -> Result<Expr, LoadError> {
+        let mut left = operand(self)?;
         let mut chain = 0;
-        loop {
-            let op = match self.tok {
-                Tok::Punct('*') => BinOp::Mul,
-                Tok::Punct('/') => BinOp::Div,
-                _ => {
-                    self.depth -= chain;
-                    return Ok(left);
-                }
-            };
+        while let Some(op) = op_of(&self.tok) {
             self.deeper()?;
             chain += 1;
             self.advance()?;
-            let right = self.e3()?;
+            let right = operand(self)?;
             left = Expr::Binary(op, Box::new(left), Box::new(right));
         }
+        self.depth -= chain;
+        Ok(left)
     }
 
     fn e3(&mut self) -> Result<Expr, LoadError> {
