@@ -55,6 +55,8 @@ pub struct PhotonMaps {
     global: Option<Gatherer>,
     precomputed: Option<Gatherer>,
     caustic: Option<Gatherer>,
+    /// `mkpmap -apd` photons: replace source sampling (`super::direct`).
+    pub(super) direct: Option<Gatherer>,
     /// The first query error (reported after the render: a lookup cannot fail the ray).
     failure: Mutex<Option<radphoton_storage::Error>>,
 }
@@ -74,6 +76,7 @@ impl PhotonMaps {
             global: None,
             precomputed: None,
             caustic: None,
+            direct: None,
             failure: Mutex::new(None),
         };
         let mut warnings = Vec::new();
@@ -114,7 +117,6 @@ impl PhotonMaps {
             };
             match kind {
                 MapKind::Volume => return Err(unsupported("volume")),
-                MapKind::Direct => return Err(unsupported("direct")),
                 MapKind::Contribution => return Err(unsupported("contribution")),
                 _ => {}
             }
@@ -182,6 +184,7 @@ impl PhotonMaps {
             let slot = match kind {
                 MapKind::Global => &mut maps.global,
                 MapKind::PrecomputedGlobal => &mut maps.precomputed,
+                MapKind::Direct => &mut maps.direct,
                 _ => &mut maps.caustic,
             };
             if slot.is_some() {
@@ -220,7 +223,7 @@ impl PhotonMaps {
             .map_or([0.0; 3], |g| self.checked(g.irradiance(pos, normal)))
     }
 
-    fn checked(&self, r: radphoton_storage::Result<[f64; 3]>) -> [f64; 3] {
+    pub(super) fn checked(&self, r: radphoton_storage::Result<[f64; 3]>) -> [f64; 3] {
         match r {
             Ok(e) => e,
             Err(e) => {
@@ -242,7 +245,7 @@ impl PhotonMaps {
 
     /// Each loaded map's kind and statistics so far.
     pub fn statistics(&self) -> Vec<(&'static str, GatherStats)> {
-        [&self.global, &self.precomputed, &self.caustic]
+        [&self.global, &self.precomputed, &self.caustic, &self.direct]
             .into_iter()
             .flatten()
             .map(|g| (g.kind().name(), g.stats()))
@@ -269,9 +272,9 @@ impl PhotonMaps {
         lines
     }
 
-    /// The loaded gatherers (global, precomputed, caustic; for tests and benchmarks).
+    /// The loaded gatherers (global, precomputed, caustic, direct; for tests and benchmarks).
     pub fn gatherers(&self) -> impl Iterator<Item = &Gatherer> {
-        [&self.global, &self.precomputed, &self.caustic]
+        [&self.global, &self.precomputed, &self.caustic, &self.direct]
             .into_iter()
             .flatten()
     }

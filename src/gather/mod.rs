@@ -7,6 +7,7 @@
 //! * [`maps`]: [`PhotonMaps`], the opened maps of a render (errors, warnings, lookups).
 //! * [`estimate`]: [`Gatherer`], the estimate from one map (search radius, short gathers).
 //! * [`density`]: the disc density estimate over the k nearest photons.
+//! * [`direct`]: direct photon maps (`mkpmap -apd`) standing in for source sampling.
 //! * [`bias`]: bias compensation (`-apgb`, `-apcb`, `-ap file min max`, `mkpmap -appb`):
 //!   the bandwidth chosen per estimate between a minimum and a maximum.
 //! * [`volume`]: the volume density estimate (in-scattering from `-apv` volume photons).
@@ -19,6 +20,7 @@
 
 pub mod bias;
 pub mod density;
+pub mod direct;
 pub mod estimate;
 pub mod maps;
 pub mod options;

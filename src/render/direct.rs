@@ -41,6 +41,10 @@ impl Tracer {
         base: Rgb,
         rng: &mut SampleRng,
     ) -> Rgb {
+        // A direct photon map replaces source sampling (crate::gather::direct).
+        if let Some(v) = crate::gather::direct::photon_direct(self.photon_maps(), hit, shade) {
+            return v;
+        }
         let world = self.world();
         let d = &self.params().direct;
         let mut samples = Vec::new();

@@ -3,6 +3,7 @@
 
 mod bias;
 mod common;
+mod direct_maps;
 mod gather;
 mod gendaylit;
 mod media;
