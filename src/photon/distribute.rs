@@ -102,6 +102,8 @@ pub struct DistribParams {
     pub on_progress: Option<ProgressHook>,
     /// `-me -ma -mg`: the global participating medium (volume photons, [`super::volume`]).
     pub medium: crate::render::params::MediumParams,
+    /// `-aps`/`-apS`: virtual receivers, resolved against the world.
+    pub receivers: super::receiver::Receivers,
 }
 
 /// A progress callback (see [`DistribParams::on_progress`]).
@@ -158,6 +160,7 @@ impl Default for DistribParams {
                 eccentricity: 0.0,
                 sampling_distance: 0.0,
             },
+            receivers: Default::default(),
         }
     }
 }
@@ -292,6 +295,7 @@ pub fn run(
     tracer.max_distance = params.max_distance;
     tracer.wants = [false; SLOTS];
     tracer.volume = super::volume::VolumeTracing::new(world, &params.medium);
+    tracer.receivers = params.receivers.clone();
     for s in Slot::ALL {
         tracer.wants[s as usize] = slots[s as usize].is_some();
     }

@@ -9,6 +9,7 @@
 //!   map whose count still misses its target by more than [`TARGET_TOLERANCE`].
 //! * [`port`]: photon ports (`-apo`): distant sources emitting through windows.
 //! * [`precompute`]: the precomputed global map (irradiance from the nearest photons).
+//! * [`receiver`]: virtual receivers (`-aps`, `-apS`): antimatter that stores photons.
 //!
 //! ```text
 //! let world = World::load(octree, &WorldOptions::default())?;
@@ -21,6 +22,7 @@ pub mod distribute;
 pub mod emission;
 pub mod port;
 pub mod precompute;
+pub mod receiver;
 pub mod trace;
 pub mod volume;
 

@@ -62,6 +62,8 @@ pub struct PathTracer<'w> {
     pub wants: [bool; super::SLOTS],
     /// Participating media (global medium, mists); `None` when the scene has none.
     pub volume: Option<super::volume::VolumeTracing>,
+    /// Virtual receivers (`-aps`): antimatter that stores photons entering it.
+    pub receivers: super::receiver::Receivers,
     /// Every emitting partition and how photons leave it.
     emission: EmissionPlan,
     offset: f64,
@@ -108,6 +110,7 @@ impl<'w> PathTracer<'w> {
             max_distance: 0.0,
             wants: [true; super::SLOTS],
             volume: None,
+            receivers: Default::default(),
             emission: plan,
             offset,
         }
@@ -231,6 +234,8 @@ impl<'w> PathTracer<'w> {
                     if let Material::Antimatter(a) = e.material {
                         match a.hit(&frame, &clip, false) {
                             ClipAction::Continue(set) => {
+                                // A virtual receiver stores what enters it (receiver.rs).
+                                store = self.receivers.receives(&e, frame.front());
                                 clip = set;
                                 outcome = PhotonOutcome::Transfer;
                                 break;

@@ -149,8 +149,8 @@ fn direct_map_casts_the_photons_shadows_and_renders_pictures() {
 #[test]
 fn direct_and_global_maps_render_together() {
     // A closed grey box: the direct map stands in for the direct light and the global map
-    // for the indirect; the irradiance of a floor point must match the Classic renderer
-    // (source sampling plus Monte Carlo ambient, -aa 0) within the photon noise.
+    // for the indirect; the mean floor irradiance must match the Classic renderer (source
+    // sampling plus Monte Carlo ambient, -aa 0) within the photon noise.
     let scene = format!(
         "void plastic grey\n0\n0\n5 0.4 0.4 0.4 0 0\n{}\
          void light lamp\n0\n0\n3 100 100 100\n\
@@ -163,7 +163,13 @@ fn direct_and_global_maps_render_together() {
         d,
         &["-apd", "d.pm", "20k", "-apg", "g.pm", "20k", "scene.oct"],
     );
-    let input = "0.5 0.5 1 0 0 -1\n1.5 0.5 1 0 0 -1\n0.5 1.5 1 0 0 -1\n1.5 1.5 1 0 0 -1\n";
+    // A 4 x 4 grid on the floor, 0.5 apart: beyond twice the radius of a 100-photon
+    // estimate here (about 0.2), so the estimates are independent.
+    let grid = [0.25, 0.75, 1.25, 1.75];
+    let input: String = grid
+        .iter()
+        .flat_map(|x| grid.iter().map(move |y| format!("{x} {y} 1 0 0 -1\n")))
+        .collect();
     let run = |args: &[&str]| -> f64 {
         let mut a = vec!["-h", "-i", "-ov", "-aa", "0"];
         a.extend_from_slice(args);
@@ -175,18 +181,23 @@ fn direct_and_global_maps_render_together() {
             .split_whitespace()
             .map(|w| w.parse::<f64>().unwrap())
             .collect();
-        assert_eq!(v.len(), 12, "{s}");
-        v.iter().sum::<f64>() / 12.0
+        assert_eq!(v.len(), 48, "{s}");
+        v.iter().sum::<f64>() / 48.0
     };
     let photons = run(&["-ab", "-1", "-ap", "d.pm", "100", "-ap", "g.pm", "100"]);
+    let direct = run(&["-ab", "0"]);
     let classic = run(&["-ab", "4", "-ad", "256", "-lw", "1e-4"]);
-    // Both maps' estimates at 4 points with k = 100: 1/sqrt(99) each, 5 % for the mean of
-    // four; the global part is about a third of the total and -ab 4 misses 0.4^5 of the
-    // indirect (1 %); Monte Carlo noise at -ad 256 is a few percent of the indirect. Bound:
-    // 4 sigma of the photon mean (20 %) would be loose; 12 % holds the terms with margin.
+    // Each point sums two independent 100-photon estimates of relative deviation 1/sqrt(99):
+    // the direct part (the Classic -ab 0 value) and the indirect rest. The mean of 16:
+    // 4 sigma of that, plus what -ab 4 misses (0.4^4 of the indirect, the bounces beyond)
+    // and 1 % for the Monte Carlo noise of -ad 256 and the photons' spatial bias.
+    let s = 1.0 / 99f64.sqrt();
+    let indirect = classic - direct;
+    let sigma = ((s * direct).powi(2) + (s * indirect).powi(2)).sqrt() / 4.0;
+    let bound = (4.0 * sigma + 0.4f64.powi(4) * indirect) / classic + 0.01;
     assert!(
-        (photons / classic - 1.0).abs() < 0.12,
-        "photon maps {photons} vs classic {classic}"
+        (photons / classic - 1.0).abs() < bound,
+        "photon maps {photons} vs classic {classic} (bound {bound})"
     );
 }
 

@@ -15,6 +15,7 @@ mod oconv;
 mod peer_renders;
 mod picture_tools;
 mod pmapbench;
+mod receivers;
 mod rcalc;
 mod render_core;
 mod renderer_features;

@@ -7,6 +7,7 @@ use glam::DVec3;
 use radphoton::photon::distribute::{ModifierFilter, Region};
 use radphoton::photon::distribute::{ProgressHook, ProgressSnapshot};
 use radphoton::photon::port::{PortSide, PortSpec};
+use radphoton::photon::receiver::Receivers;
 use radphoton::photon::{check, DistribParams, MapRequest, PrecomputeSpec};
 use radphoton::world::{World, WorldOptions};
 use radphoton_storage::MapKind;
@@ -180,7 +181,8 @@ fn parse(args: &mut ArgCursor) -> Result<Options> {
                     p.ports.push(PortSpec { modifier, side });
                 }
             }
-            "-aps" | "-apS" => o.sensors.push(args.word(&opt)?),
+            "-aps" => o.sensors.push(args.word(&opt)?),
+            "-apS" => o.sensors.extend(modifier_list(args, &opt, true)?),
             "-api" => {
                 let [x0, y0, z0, x1, y1, z1] = args.reals::<6>(&opt)?;
                 p.region = Some(Region::Box {
@@ -399,9 +401,6 @@ fn run(cancel: Arc<AtomicBool>) -> ExitCode {
         if o.maps.is_empty() {
             bail!("no photon map requested: give at least one of -apg, -apc, -app, -apd file n");
         }
-        if !o.sensors.is_empty() {
-            bail!("virtual sensors (-aps/-apS) are not yet supported");
-        }
         if let Some(m) = o.maps.iter().find(|m| m.kind == MapKind::Contribution) {
             bail!(
                 "{}: contribution photon maps (-apC) are not yet supported",
@@ -425,6 +424,7 @@ fn run(cancel: Arc<AtomicBool>) -> ExitCode {
             report::warn(PROG, w);
         }
         check::materials(&world, &o.maps)?;
+        o.params.receivers = Receivers::resolve(&world, &o.sensors)?;
         check::media(&world, &o.maps, &o.params.medium)?;
         let diag: Option<Mutex<std::fs::File>> = match &o.diagnostics {
             Some(p) => Some(Mutex::new(std::fs::File::create(p).with_context(|| {

@@ -1,0 +1,105 @@
+//! Virtual receivers (`mkpmap -aps mod`, `-apS modfile`): surfaces of an `antimatter`
+//! modifier that store the photons entering them from the front and let every photon pass
+//! on unscattered, so they change no light transport and only collect photons.
+//!
+//! They exist for sensor points off real geometry (a workplane grid read with `rtrace -I`):
+//! a photon estimate there otherwise gathers photons from the nearest parallel surface (the
+//! floor below), counts them over a disc reaching that far, and comes out low. The photons
+//! a receiver stores go to the map their path selects, as on any diffuse surface: the
+//! direct map before the first bounce, the global (and caustic) maps after it. Rendering
+//! treats the receiver as the antimatter it is: rays pass through it.
+//!
+//! As RADIANCE (`getPhotonSensors` in pmapmat.c), naming a modifier that is not antimatter,
+//! or none that exists, is an error.
+
+use crate::material::Material;
+use crate::scene::ObjIndex;
+use crate::world::{MaterialEntry, TableId, World};
+use std::collections::HashSet;
+
+/// Why the receivers named on the command line cannot be used.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ReceiverError {
+    #[error("photon receiver modifier {0} is not antimatter (-aps/-apS need antimatter modifiers)")]
+    NotAntimatter(String),
+    #[error("no photon receiver found: no antimatter modifier named {}", .0.join(", "))]
+    NotFound(Vec<String>),
+}
+
+/// The antimatter modifiers that act as receivers, by table and index.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Receivers {
+    modifiers: HashSet<(TableId, ObjIndex)>,
+}
+
+impl Receivers {
+    /// Finds the modifiers `names` name in every table of the world (the top scene, the
+    /// instanced scenes, the meshes' own modifiers). Empty `names`: no receivers.
+    pub fn resolve(world: &World, names: &[String]) -> Result<Receivers, ReceiverError> {
+        let mut found = Receivers::default();
+        if names.is_empty() {
+            return Ok(found);
+        }
+        let mut error = None;
+        visit_materials(world, &mut |table, index, material| {
+            let name = world.name_in(table, index);
+            if !names.iter().any(|n| n == name) {
+                return;
+            }
+            if !matches!(material, Material::Antimatter(_)) {
+                error.get_or_insert_with(|| ReceiverError::NotAntimatter(name.to_string()));
+                return;
+            }
+            found.modifiers.insert((table, index));
+        });
+        if let Some(e) = error {
+            return Err(e);
+        }
+        if found.modifiers.is_empty() {
+            return Err(ReceiverError::NotFound(names.to_vec()));
+        }
+        Ok(found)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.modifiers.is_empty()
+    }
+
+    /// Number of receiver modifiers found.
+    pub fn len(&self) -> usize {
+        self.modifiers.len()
+    }
+
+    /// Whether a photon hitting a surface of `entry` is stored there: `entry` is a receiver
+    /// and the photon enters it (arrives on its front).
+    pub fn receives(&self, entry: &MaterialEntry<'_>, front: bool) -> bool {
+        front
+            && !self.modifiers.is_empty()
+            && self.modifiers.contains(&(entry.table, entry.index))
+    }
+}
+
+/// Every compiled material primitive of every table, once.
+fn visit_materials(world: &World, f: &mut dyn FnMut(TableId, ObjIndex, &Material)) {
+    let mut visit = |table: TableId, count: usize| {
+        for i in 0..count {
+            let i = i as ObjIndex;
+            if let Some(e) = world.material_in(table, i) {
+                if e.index == i {
+                    f(table, i, e.material);
+                }
+            }
+        }
+    };
+    visit(TableId::Scene(0), world.scene.len());
+    let mut id = 1;
+    while let Some(inner) = world.geometry.instanced_scene(id) {
+        visit(TableId::Scene(id), inner.len());
+        id += 1;
+    }
+    let mut id = 0;
+    while let Some(mesh) = world.geometry.mesh(id) {
+        visit(TableId::Mesh(id), mesh.modifiers.len());
+        id += 1;
+    }
+}
