@@ -212,11 +212,15 @@ pub fn furnace(rho: f64, sensor_count: usize) -> Scene {
 }
 
 /// A large diffuse square (half size `A`) at z = 0 under a light sphere at height `h`:
-/// `E(x) = pi L r^2 h / d^3` (inverse square and cosine law), measured through the direct
-/// photon map (`-apd`), which replaces the direct calculation when rendering.
+/// `E(x) = pi L r^2 h / d^3` (inverse square and cosine law, `E = I cos / d^2` with
+/// `I = pi L r^2`), measured through the direct photon map (`-apd`), which replaces the
+/// direct calculation when rendering (crate docs of `radphoton::gather::direct`).
 pub fn plane(sensor_count: usize) -> Scene {
     let (half, r, h): (f64, f64, f64) = (100.0, 0.05, 1.0);
-    let sensors = sunflower(sensor_count, 0.0, 3.0)
+    // Sensors within 1.5 of the lamp's foot: farther out the density falls so fast that a
+    // 2k-photon map's estimates reach over a metre, where the curvature of E biases them
+    // by +9 % (docs/pmapbench.md, "plane"); within 1.5 that spatial bias stays near 1 %.
+    let sensors = sunflower(sensor_count, 0.0, 1.5)
         .into_iter()
         .map(|[x, y]| {
             let d = (x * x + y * y + h * h).sqrt();
