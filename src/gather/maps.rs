@@ -117,7 +117,6 @@ impl PhotonMaps {
             };
             match kind {
                 MapKind::Volume => return Err(unsupported("volume")),
-                MapKind::Contribution => return Err(unsupported("contribution")),
                 _ => {}
             }
             if let (Some(t), Some(m)) = (
@@ -182,7 +181,8 @@ impl PhotonMaps {
             };
             let g = Gatherer::new(map, min, max, max_radius, threshold);
             let slot = match kind {
-                MapKind::Global => &mut maps.global,
+                // A contribution map renders as the global map it also is (RADIANCE).
+                MapKind::Global | MapKind::Contribution => &mut maps.global,
                 MapKind::PrecomputedGlobal => &mut maps.precomputed,
                 MapKind::Direct => &mut maps.direct,
                 _ => &mut maps.caustic,

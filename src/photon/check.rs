@@ -34,7 +34,6 @@ pub fn materials(world: &World, requests: &[MapRequest]) -> Result<(), CheckErro
         match r.kind {
             // Judged by `media`, which knows the global medium.
             MapKind::Volume => continue,
-            MapKind::Contribution => return Err(CheckError::Contribution),
             MapKind::Caustic if !specular => return Err(CheckError::NoSpecular),
             _ => {}
         }

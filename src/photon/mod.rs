@@ -7,6 +7,7 @@
 //! * [`distribute`]: the passes. A prepass counts what a few emissions store, the main pass
 //!   emits as many photons as each map needs to reach its target, and further passes redo a
 //!   map whose count still misses its target by more than [`TARGET_TOLERANCE`].
+//! * [`contribution`]: contribution maps (`-apC`): the same photon count from every source.
 //! * [`port`]: photon ports (`-apo`): distant sources emitting through windows.
 //! * [`precompute`]: the precomputed global map (irradiance from the nearest photons).
 //! * [`receiver`]: virtual receivers (`-aps`, `-apS`): antimatter that stores photons.
@@ -18,6 +19,7 @@
 //! ```
 
 pub mod check;
+pub mod contribution;
 pub mod distribute;
 pub mod emission;
 pub mod port;

@@ -3,6 +3,7 @@
 
 mod bias;
 mod common;
+mod contribution_maps;
 mod direct_maps;
 mod gather;
 mod gendaylit;

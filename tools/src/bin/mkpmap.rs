@@ -401,11 +401,17 @@ fn run(cancel: Arc<AtomicBool>) -> ExitCode {
         if o.maps.is_empty() {
             bail!("no photon map requested: give at least one of -apg, -apc, -app, -apd file n");
         }
-        if let Some(m) = o.maps.iter().find(|m| m.kind == MapKind::Contribution) {
-            bail!(
-                "{}: contribution photon maps (-apC) are not yet supported",
-                m.path.display()
-            );
+        // A contribution map is built alone (its own distribution); the man page ignores
+        // the other maps of the command line.
+        if let Some(i) = o.maps.iter().rposition(|m| m.kind == MapKind::Contribution) {
+            if o.maps.len() > 1 {
+                report::warn(
+                    PROG,
+                    "-apC builds a contribution map alone: the other photon maps requested are ignored",
+                );
+            }
+            let m = o.maps.swap_remove(i);
+            o.maps = vec![m];
         }
         // No-clobber before the (possibly long) scene load.
         for m in &o.maps {
@@ -462,7 +468,12 @@ fn run(cancel: Arc<AtomicBool>) -> ExitCode {
                 );
             })));
         }
-        let r = radphoton::photon::run(&world, &o.params, &o.maps, &log);
+        let r = match o.maps.first() {
+            Some(m) if m.kind == MapKind::Contribution => {
+                radphoton::photon::contribution::run(&world, &o.params, m, &log)
+            }
+            _ => radphoton::photon::run(&world, &o.params, &o.maps, &log),
+        };
         bar.clear();
         let r = r?;
         if o.verbose || o.params.report_interval > 0.0 {
