@@ -84,7 +84,11 @@ mod tests {
         let shade = m.shade(&frame, &ShadeParams::default());
         let v = reflected(&shade, DVec3::Z, [10.0, 20.0, 30.0]);
         for (got, e) in [v.r, v.g, v.b].into_iter().zip([10.0, 20.0, 30.0]) {
-            assert!((got - 0.5 * e / PI).abs() < 1e-12, "{got} vs {}", 0.5 * e / PI);
+            assert!(
+                (got - 0.5 * e / PI).abs() < 1e-12,
+                "{got} vs {}",
+                0.5 * e / PI
+            );
         }
     }
 

@@ -111,7 +111,9 @@ fn distribute(
     };
     for &k in &emitting {
         // Prepass: doubling ranges until the source stores enough to estimate its rate.
-        let mut range = (per_source as f64 * params.predistrib).ceil().max(CHUNK as f64) as u64;
+        let mut range = (per_source as f64 * params.predistrib)
+            .ceil()
+            .max(CHUNK as f64) as u64;
         let mut doublings = 0;
         let count = loop {
             let got = trace_source(&c, k, range, None);

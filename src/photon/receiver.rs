@@ -20,7 +20,9 @@ use std::collections::HashSet;
 /// Why the receivers named on the command line cannot be used.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ReceiverError {
-    #[error("photon receiver modifier {0} is not antimatter (-aps/-apS need antimatter modifiers)")]
+    #[error(
+        "photon receiver modifier {0} is not antimatter (-aps/-apS need antimatter modifiers)"
+    )]
     NotAntimatter(String),
     #[error("no photon receiver found: no antimatter modifier named {}", .0.join(", "))]
     NotFound(Vec<String>),
@@ -73,9 +75,7 @@ impl Receivers {
     /// Whether a photon hitting a surface of `entry` is stored there: `entry` is a receiver
     /// and the photon enters it (arrives on its front).
     pub fn receives(&self, entry: &MaterialEntry<'_>, front: bool) -> bool {
-        front
-            && !self.modifiers.is_empty()
-            && self.modifiers.contains(&(entry.table, entry.index))
+        front && !self.modifiers.is_empty() && self.modifiers.contains(&(entry.table, entry.index))
     }
 }
 

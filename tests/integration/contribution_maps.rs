@@ -104,7 +104,10 @@ fn every_source_contributes_the_same_photon_count_and_the_flux_is_kept() {
 fn a_contribution_map_is_built_alone() {
     let (dir, _) = scene_octree(&two_lamp_room());
     let d = dir.path();
-    let o = mkpmap(d, &["-apg", "g.pm", "2k", "-apC", "c.pm", "2k", "scene.oct"]);
+    let o = mkpmap(
+        d,
+        &["-apg", "g.pm", "2k", "-apC", "c.pm", "2k", "scene.oct"],
+    );
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("ignored"), "{}", text(&o));
     assert!(d.join("c.pm").is_file() && !d.join("g.pm").exists());

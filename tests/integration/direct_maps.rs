@@ -96,7 +96,10 @@ fn direct_map_reproduces_the_inverse_square_cosine_law() {
     let sigma = 1.0 / (k - 1.0f64).sqrt();
     let mean = errors.iter().sum::<f64>() / errors.len() as f64;
     let bound = 4.0 * sigma / (errors.len() as f64).sqrt() + 0.005;
-    assert!(mean.abs() < bound, "mean error {mean} (bound {bound}): {errors:?}");
+    assert!(
+        mean.abs() < bound,
+        "mean error {mean} (bound {bound}): {errors:?}"
+    );
     for (e, (x, y)) in errors.iter().zip(&points) {
         // Each one within 4.5 sigma (a gamma-like tail: k photons in a disc).
         assert!(e.abs() < 4.5 * sigma, "at ({x}, {y}): error {e}");
@@ -104,12 +107,18 @@ fn direct_map_reproduces_the_inverse_square_cosine_law() {
     // The spread itself is that of a k-photon estimate (not, say, zero from a lookup that
     // returned the analytic value some other way): between a third and three times sigma.
     let sd = (errors.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / 39.0).sqrt();
-    assert!(sd > sigma / 3.0 && sd < 3.0 * sigma, "spread {sd} vs {sigma}");
+    assert!(
+        sd > sigma / 3.0 && sd < 3.0 * sigma,
+        "spread {sd} vs {sigma}"
+    );
     // The Classic direct calculation of the same sensors is exact for a sphere seen whole
     // (deterministic sampling of its disc; 1 % covers the sampling of the sphere's disc).
     for ((x, y), c) in points.iter().zip(&classic) {
         let want = analytic(*x, *y);
-        assert!((c / want - 1.0).abs() < 0.01, "classic at ({x}, {y}): {c} vs {want}");
+        assert!(
+            (c / want - 1.0).abs() < 0.01,
+            "classic at ({x}, {y}): {c} vs {want}"
+        );
     }
 }
 
@@ -131,13 +140,33 @@ fn direct_map_casts_the_photons_shadows_and_renders_pictures() {
         &[(0.0, 0.0), (1.0, 0.0)],
     );
     assert_eq!(v[0], 0.0, "umbra: {v:?}");
-    assert!((v[1] / analytic(1.0, 0.0) - 1.0).abs() < 4.5 / 29f64.sqrt(), "{v:?}");
+    assert!(
+        (v[1] / analytic(1.0, 0.0) - 1.0).abs() < 4.5 / 29f64.sqrt(),
+        "{v:?}"
+    );
     // rpict renders through the same path.
     let o = run_tool_with_input(
         RPICT,
         &[
-            "-vtv", "-vp", "0", "-3", "2", "-vd", "0", "1", "-0.6", "-x", "16", "-y", "16",
-            "-ab", "0", "-ap", "d.pm", "30", "scene.oct",
+            "-vtv",
+            "-vp",
+            "0",
+            "-3",
+            "2",
+            "-vd",
+            "0",
+            "1",
+            "-0.6",
+            "-x",
+            "16",
+            "-y",
+            "16",
+            "-ab",
+            "0",
+            "-ap",
+            "d.pm",
+            "30",
+            "scene.oct",
         ],
         b"",
         dir,

@@ -87,9 +87,17 @@ fn workplane_receiver_matches_monte_carlo_and_is_needed() {
     assert!(o.status.success(), "{}", text(&o));
     // Direct light is sampled the same way in every run; the photons supply the rest.
     let direct = mean_irradiance(with.path(), &["-ab", "0"], &points);
-    let classic = mean_irradiance(with.path(), &["-ab", "4", "-ad", "256", "-lw", "1e-4"], &points);
+    let classic = mean_irradiance(
+        with.path(),
+        &["-ab", "4", "-ad", "256", "-lw", "1e-4"],
+        &points,
+    );
     let photons = mean_irradiance(with.path(), &["-ab", "-1", "-ap", "g.pm", "100"], &points);
-    let bare = mean_irradiance(without.path(), &["-ab", "-1", "-ap", "g.pm", "100"], &points);
+    let bare = mean_irradiance(
+        without.path(),
+        &["-ab", "-1", "-ap", "g.pm", "100"],
+        &points,
+    );
     let indirect = classic - direct;
     // Bound on the photons' indirect part: 36 independent 100-photon estimates, each of
     // relative deviation 1/sqrt(99), 4 sigma of their mean; plus what -ab 4 leaves out of
@@ -120,7 +128,18 @@ fn rendering_sees_through_the_receiver() {
     let run = |d: &Path| {
         let o = run_tool_with_input(
             RTRACE,
-            &["-h", "-i", "-ov", "-ab", "1", "-aa", "0", "-ad", "64", "scene.oct"],
+            &[
+                "-h",
+                "-i",
+                "-ov",
+                "-ab",
+                "1",
+                "-aa",
+                "0",
+                "-ad",
+                "64",
+                "scene.oct",
+            ],
             floor.as_bytes(),
             d,
         );
@@ -136,13 +155,27 @@ fn receivers_must_be_antimatter_and_exist_and_can_come_from_a_file() {
     let d = dir.path();
     let o = mkpmap(d, &["-apg", "g.pm", "2k", "-aps", "grey", "scene.oct"]);
     assert!(!o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("grey") && text(&o).contains("not antimatter"), "{}", text(&o));
+    assert!(
+        text(&o).contains("grey") && text(&o).contains("not antimatter"),
+        "{}",
+        text(&o)
+    );
     let o = mkpmap(d, &["-apg", "g.pm", "2k", "-aps", "nosuch", "scene.oct"]);
     assert!(!o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("nosuch"), "{}", text(&o));
     std::fs::write(d.join("sensors.txt"), "sensor\n").unwrap();
-    let o = mkpmap(d, &["-apg", "g.pm", "2k", "-apS", "sensors.txt", "scene.oct"]);
+    let o = mkpmap(
+        d,
+        &["-apg", "g.pm", "2k", "-apS", "sensors.txt", "scene.oct"],
+    );
     assert!(o.status.success(), "{}", text(&o));
-    let o = mkpmap(d, &["-apg", "h.pm", "2k", "-apS", "missing.txt", "scene.oct"]);
-    assert!(!o.status.success() && text(&o).contains("missing.txt"), "{}", text(&o));
+    let o = mkpmap(
+        d,
+        &["-apg", "h.pm", "2k", "-apS", "missing.txt", "scene.oct"],
+    );
+    assert!(
+        !o.status.success() && text(&o).contains("missing.txt"),
+        "{}",
+        text(&o)
+    );
 }
