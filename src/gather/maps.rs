@@ -115,9 +115,8 @@ impl PhotonMaps {
                 path: spec.path.clone(),
                 kind,
             };
-            match kind {
-                MapKind::Volume => return Err(unsupported("volume")),
-                _ => {}
+            if kind == MapKind::Volume {
+                return Err(unsupported("volume"));
             }
             if let (Some(t), Some(m)) = (
                 octree_time,
