@@ -103,3 +103,37 @@ fn visit_materials(world: &World, f: &mut dyn FnMut(TableId, ObjIndex, &Material
         id += 1;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::Antimatter;
+
+    #[test]
+    fn only_front_hits_on_listed_modifiers_are_received() {
+        let m = Material::Antimatter(Antimatter {
+            modifiers: Vec::new(),
+            shader: None,
+            unknown: Vec::new(),
+        });
+        let mut r = Receivers::default();
+        assert!(r.is_empty());
+        r.modifiers.insert((TableId::Scene(0), 3));
+        let e = MaterialEntry {
+            material: &m,
+            table: TableId::Scene(0),
+            index: 3,
+        };
+        assert!(r.receives(&e, true));
+        // Leaving the antimatter (a back hit) stores nothing.
+        assert!(!r.receives(&e, false));
+        // Another modifier, or the same index in another table, is not a receiver.
+        assert!(!r.receives(&MaterialEntry { index: 4, ..e }, true));
+        let elsewhere = MaterialEntry {
+            table: TableId::Scene(1),
+            ..e
+        };
+        assert!(!r.receives(&elsewhere, true));
+        assert_eq!(r.len(), 1);
+    }
+}
