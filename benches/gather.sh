@@ -11,6 +11,9 @@
 #                an irradiance cache that is about an hour on 2 loaded cores, so a smaller
 #                ANCHOR_AD measures the rate and the time scales with it)
 #   BUILD=0      skip the release build (binaries already in target/release)
+#   CACHE_RES=32 picture size of the cache-budget table (a 1 MiB budget holds less than
+#                two 600 KB blocks of each zstd map, so nearly every gather decompresses a
+#                block: at 128 x 128 that row alone took over 11 minutes)
 # Error = relative RMS pixel difference and mean relative difference of the brightness
 # against a reference render from independent maps (1M + 1M photons, seed 99, bandwidth
 # 100, -ad 512), all at RES x RES with -ps 1 (every pixel traced).
@@ -86,11 +89,35 @@ row "1M + 1M, bias compensation 20..200" -ap p1m.gpm 20 200 -ap p1m.cpm 20 200
 row "precomputed 1M (bw 50) + caustic 1M" -app pre.gpm -ap pre.cpm 50
 row "1M + 1M, bw 50, -apgt 1 -apct 1" -ap p1m.gpm 50 -ap p1m.cpm 50 -apgt 1 -apct 1
 row "1M + 1M, bw 50, -apgt 10 -apct 10" -ap p1m.gpm 50 -ap p1m.cpm 50 -apgt 10 -apct 10
-row "1M + 1M zstd, cache 1 MiB" -ap p1m-zstd.gpm 50 -ap p1m-zstd.cpm 50 -aC 1mb
-row "1M + 1M zstd, cache 8 MiB" -ap p1m-zstd.gpm 50 -ap p1m-zstd.cpm 50 -aC 8mb
-row "1M + 1M zstd, cache 64 MiB" -ap p1m-zstd.gpm 50 -ap p1m-zstd.cpm 50 -aC 64mb
-row "1M + 1M raw, -aC 1mb (raw maps are read in place)" -ap p1m.gpm 50 -ap p1m.cpm 50 -aC 1mb
 row "Classic, no photon maps (no caustics)"
+
+# Cache budgets: the same maps raw and zstd-compressed give the same pictures (lossless), so
+# the table shows time, whether the picture equals the raw map's, and the cache counters.
+CACHE_RES="${CACHE_RES:-32}"
+cache_common="$view -x $CACHE_RES -y $CACHE_RES -ps 1 -aa 0 -as 0 -n 2"
+cache_row() {
+    local label=$1; shift
+    local start end
+    start=$(date +%s.%N)
+    "$bin/rpict" $cache_common -ab 1 -ad "$AD" -t 100000 "$@" -o cache.hdr cornell.oct 2> run.err
+    end=$(date +%s.%N)
+    "$bin/pvalue" -h -H -d -b cache.hdr > cache.txt
+    local same=no
+    if [ ! -f cache-raw.txt ]; then cp cache.txt cache-raw.txt; same="(reference)"; fi
+    cmp -s cache.txt cache-raw.txt && [ "$same" = no ] && same=yes
+    local stats
+    stats=$(grep -E "cache" run.err | sed 's/^rpict: //' | tr '\n' ';' || true)
+    printf "| %s | %.1f s | %s | %s |\n" "$label" "$(echo "$end - $start" | bc)" "$same" "$stats"
+}
+echo
+echo "# cache budgets $(date -u)  $(uptime)"
+echo "| run ($CACHE_RES x $CACHE_RES, -ab 1 -ad $AD, bandwidth 50) | time | same picture as raw | cache |"
+echo "|---|---|---|---|"
+rm -f cache-raw.txt
+cache_row "1M + 1M raw (read in place; -aC 1mb has no effect)" -ap p1m.gpm 50 -ap p1m.cpm 50 -aC 1mb
+cache_row "1M + 1M zstd, cache 64 MiB" -ap p1m-zstd.gpm 50 -ap p1m-zstd.cpm 50 -aC 64mb
+cache_row "1M + 1M zstd, cache 8 MiB" -ap p1m-zstd.gpm 50 -ap p1m-zstd.cpm 50 -aC 8mb
+cache_row "1M + 1M zstd, cache 1 MiB" -ap p1m-zstd.gpm 50 -ap p1m-zstd.cpm 50 -aC 1mb
 
 if [ "${ANCHOR:-0}" = 1 ]; then
     echo

@@ -135,16 +135,24 @@ impl Gatherer {
             // k inner photons and the one fixing the radius.
             self.map
                 .knn(pos, self.max + 1, self.radius2, filter, &mut found)?;
-            let (e, photons, short) = self.estimate(found.as_slice());
-            let error = 1.0 / ((photons.max(2) - 1) as f64).sqrt();
+            let (e, photons, short, error) = self.estimate(found.as_slice());
             self.stats.with(|s| s.record(photons, short, error));
             Ok(e)
         })
     }
 
     /// The estimate from `found` (nearest first): irradiance, photons whose flux it used,
-    /// and whether the gather was short.
-    fn estimate(&self, found: &[radphoton_storage::Neighbour]) -> ([f64; 3], usize, bool) {
+    /// whether the gather was short, and the error figure of the `-t` statistics.
+    ///
+    /// The error figure: with bias compensation (`min < max`) the operator's own
+    /// ([`bias::BiasEstimate::error`], the signed deviation from its running average, which
+    /// section 5.3 of the manual reports; 0 for a short gather, which is not compensated).
+    /// With a fixed bandwidth there is no such deviation, so it is the estimate's relative
+    /// standard deviation `1/sqrt(k-1)` (k the photons used) for uniform density.
+    fn estimate(&self, found: &[radphoton_storage::Neighbour]) -> ([f64; 3], usize, bool, f64) {
+        let noise = |photons: usize| 1.0 / ((photons.max(2) - 1) as f64).sqrt();
+        let compensated = self.min < self.max;
+        let short_error = |photons: usize| if compensated { 0.0 } else { noise(photons) };
         if found.len() <= self.max {
             // Short: every photon within the search radius over its disc. Without a finite
             // radius (fewer photons in the whole map), the disc of the farthest one.
@@ -156,14 +164,81 @@ impl Gatherer {
                     }
                 }
                 let area = PI * self.radius2;
-                return (sum.map(|s| s / area), found.len(), true);
+                let n = found.len();
+                return (sum.map(|s| s / area), n, true, short_error(n));
             }
-            return (disc_irradiance(found), found.len().saturating_sub(1), true);
+            let n = found.len().saturating_sub(1);
+            return (disc_irradiance(found), n, true, short_error(n));
         }
-        if self.min == self.max {
-            return (disc_irradiance(found), self.max, false);
+        if !compensated {
+            return (disc_irradiance(found), self.max, false, noise(self.max));
         }
         let b = bias::compensate(found, self.min + 1, self.max + 1);
-        (b.irradiance, b.photons.saturating_sub(1), false)
+        let n = b.photons.saturating_sub(1);
+        (b.irradiance, n, false, b.error)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use radphoton_storage::{BuildOptions, CacheOptions, MapBuilder, Neighbours};
+
+    /// A 10:1 step of photon density at x = 0.5 on the unit square (a caustic's rim).
+    fn step_map(dir: &std::path::Path) -> PhotonMap {
+        let path = dir.join("step.gpm");
+        let builder = MapBuilder::new(&path, MapKind::Global, BuildOptions::default()).unwrap();
+        {
+            let mut sink = builder.sink();
+            let mut state = 12345u64;
+            let mut next = || {
+                // A small LCG is enough for scattered positions.
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (state >> 11) as f64 / (1u64 << 53) as f64
+            };
+            for i in 0..6000 {
+                let x = if i < 5000 {
+                    0.5 * next()
+                } else {
+                    0.5 + 0.5 * next()
+                };
+                sink.push(Photon {
+                    pos: [x, next(), 0.0],
+                    dir: [0.0, 0.0, 1.0],
+                    flux: [1.0; 3],
+                    source: 0,
+                    flags: 0,
+                });
+            }
+        }
+        builder.finish().unwrap();
+        PhotonMap::open(&path, CacheOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn compensated_estimates_report_the_operators_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let map = step_map(dir.path());
+        let (pos, normal) = ([0.48, 0.5, 0.0], [0.0, 0.0, 1.0]);
+        let g = Gatherer::new(map, 10, 100, 0.0, 0.0);
+        g.irradiance(pos, normal).unwrap();
+        // The same photons through the operator directly.
+        let mut found = Neighbours::new();
+        g.map()
+            .knn(pos, 101, g.radius2, |_| true, &mut found)
+            .unwrap();
+        let b = bias::compensate(found.as_slice(), 11, 101);
+        assert!(b.error != 0.0, "an edge within reach gives a deviation");
+        let s = g.stats();
+        assert_eq!((s.error_min, s.error_max), (b.error, b.error));
+        assert_eq!(s.photons_max as usize, b.photons - 1);
+
+        // A fixed bandwidth reports the estimate's relative noise, 1/sqrt(k-1).
+        let fixed = Gatherer::new(step_map(dir.path()), 50, 50, 0.0, 0.0);
+        fixed.irradiance(pos, normal).unwrap();
+        let s = fixed.stats();
+        assert_eq!(s.error_max, 1.0 / 49f64.sqrt());
     }
 }

@@ -2,7 +2,9 @@
 //! (Registered as a test of the `radphoton-tools` package so the binaries are at hand.)
 
 mod bias;
+mod caustic_analytic;
 mod common;
+mod extremes;
 mod gather;
 mod gendaylit;
 mod media;

@@ -147,6 +147,7 @@ fn body() -> Result<()> {
         seed: 0,
     };
     let mut reporter = Reporter::new(o.render.report_interval);
+    reporter.photon_maps = renderer.photon_maps.clone();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(o.render.threads)
         .build()
@@ -170,11 +171,6 @@ fn body() -> Result<()> {
     })?;
     reporter.finish(stats.rays);
     renderer.check_photon_lookups()?;
-    if o.render.report_interval > 0.0 {
-        for l in renderer.photon_report() {
-            eprintln!("rpict: {l}");
-        }
-    }
     if let Some(w) = rgbe {
         w.finish()?;
     }
@@ -228,6 +224,8 @@ struct Reporter {
     last_report: f64,
     bar: bool,
     last: Option<Progress>,
+    /// The render's photon maps, whose statistics every report ends with (manual 5.3).
+    photon_maps: Option<std::sync::Arc<radphoton::gather::PhotonMaps>>,
 }
 
 impl Reporter {
@@ -238,6 +236,7 @@ impl Reporter {
             last_report: 0.0,
             bar: std::io::stderr().is_terminal(),
             last: None,
+            photon_maps: None,
         }
     }
 
@@ -269,6 +268,9 @@ impl Reporter {
             "rpict: {rays} rays, {percent:4.2}% after {:.4} hours",
             seconds / 3600.0
         );
+        for l in self.photon_maps.iter().flat_map(|m| m.report_lines()) {
+            eprintln!("rpict: {l}");
+        }
     }
 
     fn finish(&mut self, rays: u64) {
