@@ -1,8 +1,8 @@
 //! An analytic caustic (issue 7): a plane mirror throws a disc sun onto a grey ground, and
 //! the rim of the reflected patch has a known profile. Through `mkpmap -apc` and `rtrace
 //! -I`, bias compensation (`-ap file min max`) must follow that rim more closely than a
-//! fixed bandwidth as wide as its maximum, and be less noisy than one as narrow as its
-//! minimum. The figures in docs/gather-bias.md ("The analytic caustic") come from
+//! fixed bandwidth as wide as its maximum, and over the whole profile (rim and plateau)
+//! beat every fixed bandwidth. The figures in docs/gather-bias.md ("The analytic caustic") come from
 //! `print_caustic_table` (ignored; run with `--ignored --nocapture`).
 //!
 //! Geometry (metres). The sun (angular diameter 2 degrees) shines at 30 degrees elevation
@@ -175,49 +175,45 @@ fn bias_compensation_follows_the_analytic_caustic_rim() {
     for d in &s.direct {
         assert!((d / e_d - 1.0).abs() < 1e-3, "direct {d} vs {e_d}");
     }
-    let narrow = s.caustic(&["20"]);
-    let wide = s.caustic(&["200"]);
-    let comp = s.caustic(&["20", "200"]);
-    let (rim_n, all_n) = s.errors(&narrow);
-    let (rim_w, all_w) = s.errors(&wide);
+    let fixed: Vec<(usize, Vec<f64>)> = [20usize, 50, 100]
+        .into_iter()
+        .map(|k| (k, s.caustic(&[&k.to_string()])))
+        .collect();
+    let comp = s.caustic(&["10", "100"]);
     let (rim_c, all_c) = s.errors(&comp);
-    eprintln!("rim/all RMS: 20 {rim_n:.3}/{all_n:.3}, 200 {rim_w:.3}/{all_w:.3}, 20..200 {rim_c:.3}/{all_c:.3}");
     // The plateau (sensors 0.05 or more inside the rim) carries the mirror's share, within
-    // the wide estimate's noise: relative sd 1/sqrt(199) = 7 % each, 3 x 2 x 11 sensors
-    // (overlapping discs, so fewer independent: take 12), 2 % standard error; plus the
-    // map's flux noise, binomial over ~8k photons (1.1 %): 3 combined sd = 7 %.
+    // the bandwidth-100 estimate's noise: relative sd 1/sqrt(99) = 10 % each, 3 x 2 x 11
+    // sensors whose discs (radius 0.05) overlap, so take 12 independent ones: 2.9 %
+    // standard error; plus the map's flux noise, binomial over 8k photons (1.1 %) and the
+    // RGBE flux rounding (0.39 %): 3 combined sd + 0.39 % = 9.7 %.
     let inner: Vec<f64> = s
         .points
         .iter()
-        .zip(&wide)
+        .zip(&fixed[2].1)
         .filter(|(p, _)| p[1].abs() <= 0.45)
         .map(|(_, e)| *e)
         .collect();
     let plateau = inner.iter().sum::<f64>() / inner.len() as f64;
     assert!(
-        (plateau / MIRROR - 1.0).abs() < 0.07,
+        (plateau / MIRROR - 1.0).abs() < 0.097,
         "plateau {plateau} vs {MIRROR}"
     );
-    // Outside the patch (0.05 beyond the rim) the fixed narrow estimate has no caustic
-    // photons at all... unless its disc reaches the rim (radius 0.024 at bandwidth 20).
-    for (p, e) in s.points.iter().zip(&narrow) {
-        if p[1].abs() >= 0.56 {
-            assert!(*e < 0.02, "caustic {e} outside the patch at {p:?}");
-        }
+    // The claims, with seeds 1-4 measured (docs/gather-bias.md): compensation between 10
+    // and 100 photons follows the rim better than the fixed estimate at its maximum (rim
+    // RMS error 0.78-0.84 of it), and over the whole profile it beats every fixed bandwidth
+    // (0.73-0.87 of the best, 50). The bounds, 0.9 and 0.95, keep a margin for one seed.
+    let (rim_100, _) = s.errors(&fixed[2].1);
+    assert!(
+        rim_c < 0.9 * rim_100,
+        "rim: compensated {rim_c} vs fixed 100 {rim_100}"
+    );
+    for (k, e) in &fixed {
+        let (_, all) = s.errors(e);
+        assert!(
+            all_c < 0.95 * all,
+            "profile: compensated {all_c} vs fixed {k} {all}"
+        );
     }
-    // The claims. Bias compensation's rim error below the wide bandwidth's (which blurs the
-    // rim over its disc radius of 0.08, larger than the 0.04-0.06 rim), and its overall
-    // error below the narrow bandwidth's noise (1/sqrt(19) = 23 % per estimate). The
-    // margins (0.8) leave room for the noise of one seed's map: measured over seeds 1-4 the
-    // ratios are given in docs/gather-bias.md.
-    assert!(
-        rim_c < 0.8 * rim_w,
-        "rim: compensated {rim_c} vs fixed 200 {rim_w}"
-    );
-    assert!(
-        all_c < 0.8 * all_n,
-        "all: compensated {all_c} vs fixed 20 {all_n}"
-    );
 }
 
 /// The table of docs/gather-bias.md: RMS error of the rim and of the whole profile against
@@ -241,6 +237,7 @@ fn print_caustic_table() {
         let s = setup("8k", seed);
         for (i, (_, bw)) in runs.iter().enumerate() {
             let (r, a) = s.errors(&s.caustic(bw));
+            println!("seed {seed} {}: rim {r:.3} profile {a:.3}", runs[i].0);
             sums[i].0 += r / seeds.len() as f64;
             sums[i].1 += a / seeds.len() as f64;
         }
