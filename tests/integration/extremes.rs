@@ -517,3 +517,35 @@ fn all_photons_in_one_tiny_patch() {
         "indirect {m} vs {expected}"
     );
 }
+
+/// `rpict -t`: every progress report, not only the last, ends with the photon statistics
+/// (manual 5.3), the counts growing as the render goes.
+#[test]
+fn progress_reports_carry_the_photon_statistics() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("room.rad"), room(d)).unwrap();
+    oconv(d, "room");
+    run(MKPMAP, &["-apg", "g.gpm", "2k", "room.oct"], b"", d);
+    let args = [
+        "-x", "16", "-y", "16", "-t", "0.000001", "-vp", ".5", ".02", ".5", "-vd", "0", "1", "0",
+        "-vu", "0", "0", "1", "-ab", "-1", "-ap", "g.gpm", "20", "-o", "t.hdr", "room.oct",
+    ];
+    let out = run(RPICT, &args, b"", d);
+    let err = String::from_utf8_lossy(&out.stderr);
+    let counts: Vec<u64> = err
+        .lines()
+        .filter(|l| l.contains("global photons/estimate"))
+        .filter_map(|l| {
+            let n = l.split('(').nth(1)?.split(' ').next()?;
+            n.parse().ok()
+        })
+        .collect();
+    let reports = err.lines().filter(|l| l.contains(" rays, ")).count();
+    assert!(reports >= 2, "{err}");
+    assert_eq!(counts.len(), reports, "{err}");
+    assert!(
+        counts.windows(2).all(|w| w[0] <= w[1]) && counts[0] < counts[reports - 1],
+        "{err}"
+    );
+}
