@@ -266,7 +266,7 @@ fn sources_from_1e_minus_6_to_1e9_in_one_scene() {
     let direct = ["-h", "-I", "-dt", "0", "-aa", "0", "-ab", "0", "rooms.oct"];
     let mut with = Vec::new();
     let mut alone = Vec::new();
-    for room in 0..radiances.len() {
+    for (room, radiance) in radiances.iter().enumerate() {
         let s = sensors(room);
         let w = rtrace(d, &gather, &s);
         let a = rtrace(d, &direct, &s);
@@ -274,8 +274,8 @@ fn sources_from_1e_minus_6_to_1e9_in_one_scene() {
         for v in w.iter().chain(&a) {
             assert!(v.is_finite() && *v >= 0.0, "room {room}: {v}");
         }
-        with.push(mean(&w) / radiances[room]);
-        alone.push(mean(&a) / radiances[room]);
+        with.push(mean(&w) / radiance);
+        alone.push(mean(&a) / radiance);
     }
     // The direct part is the same calculation in each (translated) room: per unit radiance
     // equal to rounding.
