@@ -305,6 +305,53 @@ fn sources_from_1e_minus_6_to_1e9_in_one_scene() {
         with[2] >= alone[2] && with[2] <= with[0],
         "{with:?} {alone:?}"
     );
+    // Pictures (RGBE, 8-bit mantissas): looking up at the 1e9 and the 1e-6 panels from
+    // each room's floor, the brightest pixel is the panel's radiance to the mantissa's
+    // rounding (0.4 %), and nothing overflows.
+    for (room, l) in [(0usize, 1e9), (3, 1e-6)] {
+        let x = (10.0 * room as f64 + 0.5).to_string();
+        let pic = format!("up{room}.hdr");
+        let args = [
+            "-x",
+            "16",
+            "-y",
+            "16",
+            "-vp",
+            &x,
+            ".5",
+            ".1",
+            "-vd",
+            "0",
+            "0",
+            "1",
+            "-vu",
+            "0",
+            "1",
+            "0",
+            "-vh",
+            "60",
+            "-vv",
+            "60",
+            "-ab",
+            "0",
+            "-o",
+            &pic,
+            "rooms.oct",
+        ];
+        run(RPICT, &args, b"", d);
+        let v = picture_values(d, &pic);
+        assert_eq!(v.len(), 256);
+        // (The ceiling around the panel has no direct light: black at -ab 0.)
+        assert!(
+            v.iter().all(|p| p.is_finite() && *p >= 0.0),
+            "room {room}: {v:?}"
+        );
+        let max = v.iter().cloned().fold(0.0, f64::max);
+        assert!(
+            (max / l - 1.0).abs() < 0.004,
+            "room {room}: brightest {max} vs {l}"
+        );
+    }
 }
 
 /// A small spherical lamp 5 cm over a grey disc: at sensors out to 3 m the light arrives
