@@ -20,7 +20,10 @@ pub struct GatherStats {
     pub photons_min: u64,
     pub photons_max: u64,
     pub photons_sum: u64,
-    /// Estimated relative error of the estimates (see [`GatherStats::record`]).
+    /// Estimated relative error of the estimates (see [`GatherStats::record`]): with bias
+    /// compensation the operator's signed deviation from its running average
+    /// ([`super::bias::BiasEstimate::error`]), with a fixed bandwidth the estimate's
+    /// relative noise `1/sqrt(k-1)`.
     pub error_min: f64,
     pub error_max: f64,
     pub error_sum_sq: f64,

@@ -175,6 +175,23 @@ fn bias_compensation_follows_the_analytic_caustic_rim() {
     for d in &s.direct {
         assert!((d / e_d - 1.0).abs() < 1e-3, "direct {d} vs {e_d}");
     }
+    // The caustic map holds what the mirror reflects: MIRROR x L Omega over the mirror's
+    // 0.5 m^2 seen at 30 degrees from its normal (every reflected ray lands on the ground).
+    // Binomial noise over ~8k photons (1.1 %) and the RGBE flux rounding (0.39 %): 3 sd +
+    // 0.39 % = 3.7 %.
+    let h = radphoton_storage::PhotonMap::open(
+        s.dir.path().join("c.cpm"),
+        radphoton_storage::CacheOptions { budget_bytes: 0 },
+    )
+    .unwrap()
+    .header()
+    .clone();
+    let stored = h.average_flux_grey() * h.photon_count as f64;
+    let reflected = MIRROR * 1000.0 * omega * 0.5 * (PI / 6.0).cos();
+    assert!(
+        (stored / reflected - 1.0).abs() < 0.037,
+        "caustic map flux {stored} vs {reflected}"
+    );
     let fixed: Vec<(usize, Vec<f64>)> = [20usize, 50, 100]
         .into_iter()
         .map(|k| (k, s.caustic(&[&k.to_string()])))
