@@ -2,9 +2,13 @@
 //! (Registered as a test of the `radphoton-tools` package so the binaries are at hand.)
 
 mod bias;
+mod caustic_analytic;
 mod common;
+mod bias;
+mod caustic_analytic;
 mod contribution_maps;
 mod direct_maps;
+mod extremes;
 mod gather;
 mod gendaylit;
 mod media;
