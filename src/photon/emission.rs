@@ -13,23 +13,30 @@
 //!   distribution over the source's cone (the pattern evaluated with the ray direction, as
 //!   a sky function wants), or, when photon ports are given, from the ports' partitions,
 //!   each with its own distribution in which directions occluded outside the port (the
-//!   partition's centre does not see the source) carry nothing.
+//!   partition's centre does not see the source) carry nothing. Port photons start just
+//!   behind the port, so the port's material scatters them first (RADIANCE's rule).
+//! * A photon's flux is its source's radiance, pattern and cosine evaluated at its own
+//!   point and direction, divided by the density it was drawn with (the distribution's
+//!   cell), so a pattern that varies inside a cell or over a face or port is followed
+//!   exactly; the distributions only steer where photons go.
+//! * A local glow with a positive radius sends its photons no farther than that radius
+//!   (their first flight; RADIANCE's `emitPhoton` limits the emitted ray the same way).
 //!
 //! Partitions are picked in proportion to their flux by a Weyl sequence over the path
 //! index, so any prefix of paths covers the partitions evenly (to within a few photons),
 //! whatever the thread count; within a partition the point and direction come from the
-//! path's own random stream. Every photon carries the same mean flux (the plan's total
-//! flux), coloured by its direction's radiance.
+//! path's own random stream. Photons carry the plan's total flux on average.
 
 use super::port::Port;
 use crate::geom::{MaterialRef, Polygon, Ray, Warnings};
 use crate::material::Rgb;
-use crate::modifier::{CompileOptions, ModifierEval, ModifierTable};
+use crate::modifier::ModifierEval;
 use crate::sampling::{mix64, SampleRng};
 use crate::scene::{Modifier, ObjIndex};
 use crate::source::partition::{partition, Cell};
 use crate::source::pdf::{Aperture, DirectionPdf};
 use crate::source::shape::cone_direction;
+use crate::material::EmitterKind;
 use crate::source::{LightSource, SourceShape};
 use crate::world::World;
 use glam::DVec3;
@@ -76,6 +83,11 @@ pub struct Emitted {
     pub dir: DVec3,
     /// Flux relative to one emission: its mean over paths is [`EmissionPlan::total_flux`].
     pub flux: Rgb,
+    /// Longest first flight (a local glow's radius; infinite otherwise).
+    pub max_dist: f64,
+    /// The port the photon is emitted through: it starts just behind it, and crossing it
+    /// straight (void, antimatter, glass) is part of the emission, not a bounce.
+    pub port: Option<ObjIndex>,
 }
 
 /// How a partition's photons get their directions.
@@ -102,8 +114,12 @@ struct Part {
     cell: Cell,
     flux: Rgb,
     dirs: Dirs,
-    /// Port partitions start just off the port on its emitting side.
-    push: DVec3,
+    /// Turns the shape's normal at a point into the one the emission cosine is taken
+    /// against (ports: -1 on their emitting side, since distant distributions point
+    /// towards the source).
+    cos_sign: f64,
+    /// Port primitive: photons start just behind it.
+    port: Option<ObjIndex>,
 }
 
 /// Every emitting partition of a scene (see the module docs).
@@ -116,7 +132,12 @@ pub struct EmissionPlan {
     cdf: Vec<f64>,
     total: Rgb,
     weyl_start: u64,
-    offset: f64,
+    /// How far behind a port photons start.
+    behind: f64,
+    /// Per source: the modifier chain patterning its emission, if any.
+    patterns: Vec<Option<MaterialRef>>,
+    /// Per source: the longest first flight of its photons.
+    max_dist: Vec<f64>,
     warnings: Vec<String>,
 }
 
@@ -197,23 +218,12 @@ impl EmissionPlan {
         let size = params.partition * cube;
         let starts: Vec<Option<MaterialRef>> =
             sources.iter().map(|s| pattern_start(world, s)).collect();
-        let table = if starts.iter().any(Option::is_some) {
-            Some(
-                ModifierTable::compile_geometry(
-                    &world.scene,
-                    &world.geometry,
-                    &CompileOptions::default(),
-                )
-                .map_err(|e| EmissionError::Modifier(e.to_string()))?,
-            )
-        } else {
-            None
-        };
         let mut shapes: Vec<SourceShape> = Vec::new();
         let mut parts: Vec<Part> = Vec::new();
         let mut jobs: Vec<PdfJob> = Vec::new();
-        // Port partitions and their port primitive, for the occlusion check.
-        let mut port_parts: Vec<(usize, ObjIndex)> = Vec::new();
+        // Port partitions, their port primitive and whether their distribution is shared,
+        // for the occlusion check.
+        let mut port_parts: Vec<(usize, ObjIndex, bool)> = Vec::new();
         let faces = cube_faces(centre, cube);
         let mut face_shapes: Option<usize> = None;
         for (si, s) in sources.iter().enumerate() {
@@ -260,7 +270,8 @@ impl EmissionPlan {
                                         index: job,
                                         toward_source: true,
                                     },
-                                    push: DVec3::ZERO,
+                                    cos_sign: 1.0,
+                                    port: None,
                                 });
                             }
                         }
@@ -268,24 +279,37 @@ impl EmissionPlan {
                         for port in ports {
                             let shape = shapes.len();
                             shapes.push(port.shape.clone());
-                            // One distribution per port and source, evaluated at the port's
-                            // centre; each partition keeps the directions it sees the
-                            // source along (below).
-                            let centre = port.shape.centre();
-                            let job = jobs.len();
-                            jobs.push(PdfJob {
-                                source: si,
-                                aperture,
-                                normal: -port.normal,
-                                point: centre,
-                                distant: true,
-                                seed: mix64(part_seed ^ shape as u64),
-                            });
                             let cells = pdf_grid_cells(&aperture, params);
-                            for cell in
-                                partition(&port.shape, budget_size(&port.shape, size, cells))
-                            {
-                                port_parts.push((parts.len(), port.prim));
+                            let cut = budget_size(&port.shape, size, cells);
+                            // A flat port shares one distribution per source, evaluated at
+                            // its centre (each partition then keeps the directions it sees
+                            // the source along, below); a curved one gets one per partition
+                            // about the normal at the partition's centre.
+                            let shared = port.is_flat().then(|| {
+                                jobs.push(PdfJob {
+                                    source: si,
+                                    aperture,
+                                    normal: -port.normal(),
+                                    point: port.shape.centre(),
+                                    distant: true,
+                                    seed: mix64(part_seed ^ shape as u64),
+                                });
+                                jobs.len() - 1
+                            });
+                            for (k, cell) in partition(&port.shape, cut).into_iter().enumerate() {
+                                let job = shared.unwrap_or_else(|| {
+                                    let (point, n) = cell.centre(&port.shape);
+                                    jobs.push(PdfJob {
+                                        source: si,
+                                        aperture,
+                                        normal: -n * port.side,
+                                        point,
+                                        distant: true,
+                                        seed: mix64(part_seed ^ mix64(shape as u64 ^ k as u64)),
+                                    });
+                                    jobs.len() - 1
+                                });
+                                port_parts.push((parts.len(), port.prim, shared.is_some()));
                                 parts.push(Part {
                                     source: si,
                                     shape,
@@ -295,7 +319,8 @@ impl EmissionPlan {
                                         index: job,
                                         toward_source: true,
                                     },
-                                    push: port.normal,
+                                    cos_sign: -port.side,
+                                    port: Some(port.prim),
                                 });
                             }
                         }
@@ -353,7 +378,8 @@ impl EmissionPlan {
                                     index: job,
                                     toward_source: false,
                                 },
-                                push: DVec3::ZERO,
+                                cos_sign: 1.0,
+                                port: None,
                             });
                             continue;
                         }
@@ -375,17 +401,18 @@ impl EmissionPlan {
                             cell,
                             flux,
                             dirs,
-                            push: DVec3::ZERO,
+                            cos_sign: 1.0,
+                            port: None,
                         });
                     }
                 }
             }
         }
-        let (mut pdfs, errors) = build_pdfs(&sources, &starts, table.as_ref(), &jobs, params);
+        let (mut pdfs, errors) = build_pdfs(world, &sources, &starts, &jobs, params);
         // Each port partition keeps the directions in which its centre sees the source.
         let masks: Vec<Option<DirectionPdf>> = port_parts
             .par_iter()
-            .map(|&(p, prim)| {
+            .map(|&(p, prim, _)| {
                 let part = &parts[p];
                 let Dirs::Pdf { index, .. } = part.dirs else {
                     return None;
@@ -398,13 +425,17 @@ impl EmissionPlan {
                 (!visible.iter().all(|&v| v)).then(|| shared.masked(|k| visible[k]))
             })
             .collect();
-        for (&(p, _), mask) in port_parts.iter().zip(masks) {
-            if let Some(m) = mask {
-                parts[p].dirs = Dirs::Pdf {
-                    index: pdfs.len(),
-                    toward_source: true,
-                };
-                pdfs.push(m);
+        for (&(p, _, shared), mask) in port_parts.iter().zip(masks) {
+            if let (Some(m), Dirs::Pdf { index, .. }) = (mask, parts[p].dirs) {
+                if shared {
+                    parts[p].dirs = Dirs::Pdf {
+                        index: pdfs.len(),
+                        toward_source: true,
+                    };
+                    pdfs.push(m);
+                } else {
+                    pdfs[index] = m;
+                }
             }
         }
         for part in &mut parts {
@@ -438,14 +469,16 @@ impl EmissionPlan {
             })
             .collect();
         Ok(EmissionPlan {
-            sources,
             shapes,
             pdfs,
             parts,
             cdf,
             total,
             weyl_start: mix64(seed ^ 0x6570_6d69_7373_696f),
-            offset: cube * 1e-9,
+            behind: cube * 1e-7,
+            max_dist: sources.iter().map(first_flight).collect(),
+            sources,
+            patterns: starts,
             warnings,
         })
     }
@@ -482,8 +515,15 @@ impl EmissionPlan {
             .min(self.parts.len() - 1)
     }
 
-    /// The first ray of path `index`, its remaining random numbers from `rng`.
-    pub fn emit(&self, index: u64, rng: &mut SampleRng) -> Emitted {
+    /// The first ray of path `index`, its remaining random numbers from `rng`. `world` is
+    /// the one the plan was built for; `ev` is made on the first patterned emission.
+    pub fn emit<'w>(
+        &self,
+        world: &'w World,
+        index: u64,
+        rng: &mut SampleRng,
+        ev: &mut Option<ModifierEval<'w>>,
+    ) -> Emitted {
         let part = &self.parts[self.partition_of(index)];
         let shape = &self.shapes[part.shape];
         let (point, normal) = part.cell.point(shape, rng.gen(), rng.gen());
@@ -510,20 +550,84 @@ impl EmissionPlan {
                 index,
                 toward_source,
             } => match self.pdfs[index].sample([rng.gen(), rng.gen(), rng.gen()]) {
-                Some((d, value)) => (
-                    if toward_source { -d } else { d },
-                    value.normalized_to_avg() * mean,
-                ),
+                Some((d, cell)) => {
+                    // The emission at this photon's own point and direction over the
+                    // density it was drawn with (the cell's value over the partition's
+                    // integral): unbiased whatever the pattern does inside the cell.
+                    let n = normal * part.cos_sign;
+                    let cos = d.dot(n);
+                    let travel = if toward_source { -d } else { d };
+                    let source = &self.sources[part.source];
+                    let value = if cos > 0.0 && cell.avg() > 0.0 {
+                        let pattern = match self.patterns[part.source] {
+                            Some(start) => {
+                                let ev = ev.get_or_insert_with(|| world.evaluator());
+                                pattern_at(world, start, point, n, -travel, cos, ev)
+                            }
+                            None => Rgb::WHITE,
+                        };
+                        source.emitter.radiance * pattern * (cos * mean / cell.avg())
+                    } else {
+                        Rgb::BLACK
+                    };
+                    (travel, value)
+                }
                 None => (normal, Rgb::BLACK),
             },
         };
+        let origin = match part.port {
+            Some(_) => point - dir * self.behind,
+            None => point,
+        };
         Emitted {
             source: part.source,
-            origin: point + part.push * self.offset,
+            origin,
             dir,
             flux,
+            max_dist: self.max_dist[part.source],
+            port: part.port,
         }
     }
+}
+
+/// RADIANCE's FTINY: a glow radius below it is no radius.
+const FTINY: f64 = 1e-6;
+
+/// How far a source's photons fly before their first hit at most: a local glow's radius
+/// (RADIANCE's `emitPhoton` limits the emitted ray so), unlimited otherwise.
+fn first_flight(s: &LightSource) -> f64 {
+    match s.emitter.kind {
+        EmitterKind::Glow { max_radius } if !s.is_distant() && max_radius > FTINY => max_radius,
+        _ => f64::INFINITY,
+    }
+}
+
+/// The pattern colour of the chain from `start` for a ray arriving at the emitting
+/// surface's `point` along `toward` (towards the source), the surface normal `normal` and
+/// `rdot` the cosine between them, as RADIANCE's `initPhotonEmission` sets up its ray.
+fn pattern_at(
+    world: &World,
+    start: MaterialRef,
+    point: DVec3,
+    normal: DVec3,
+    toward: DVec3,
+    rdot: f64,
+    ev: &mut ModifierEval<'_>,
+) -> Rgb {
+    let vars = crate::func::ray::RayVars {
+        dir: toward,
+        normal,
+        point,
+        rdot,
+        ..Default::default()
+    };
+    let mut p = Rgb::BLACK;
+    for b in world.modifiers.resolve(start, &vars, None, ev) {
+        if b.material.is_some() {
+            p += b.pattern * b.weight;
+        }
+    }
+    p
 }
 
 /// Most distribution cells one emitter's partitions may hold in all (24 bytes each): a
@@ -571,29 +675,20 @@ type EvalErrors = Option<(u64, String)>;
 
 /// Builds the distributions in parallel, one evaluator per worker.
 fn build_pdfs(
+    world: &World,
     sources: &[LightSource],
     starts: &[Option<MaterialRef>],
-    table: Option<&ModifierTable>,
     jobs: &[PdfJob],
     params: &EmissionParams,
 ) -> (Vec<DirectionPdf>, EvalErrors) {
     let results: Vec<(DirectionPdf, u64, Option<String>)> = jobs
         .par_iter()
         .map_init(
-            || table.map(ModifierTable::evaluator),
+            || world.evaluator(),
             |ev, job| {
-                let before = ev.as_ref().map_or(0, |e| e.errors().0);
-                let pdf = build_one(
-                    &sources[job.source],
-                    starts[job.source],
-                    table,
-                    ev,
-                    job,
-                    params,
-                );
-                let (after, first) = ev.as_ref().map_or((0, None), |e| {
-                    (e.errors().0, e.errors().1.map(str::to_string))
-                });
+                let before = ev.errors().0;
+                let pdf = build_one(world, &sources[job.source], starts[job.source], ev, job, params);
+                let (after, first) = (ev.errors().0, ev.errors().1.map(str::to_string));
                 (pdf, after - before, first)
             },
         )
@@ -611,10 +706,10 @@ fn build_pdfs(
 }
 
 fn build_one(
+    world: &World,
     source: &LightSource,
     start: Option<MaterialRef>,
-    table: Option<&ModifierTable>,
-    ev: &mut Option<ModifierEval<'_>>,
+    ev: &mut ModifierEval<'_>,
     job: &PdfJob,
     params: &EmissionParams,
 ) -> DirectionPdf {
@@ -625,36 +720,19 @@ fn build_one(
         params.pdf_samples,
         || (rng.gen(), rng.gen()),
         |d| {
-            // The direction of travel of light leaving the surface.
-            let out = if job.distant { -d } else { d };
-            let cos = if job.distant {
-                d.dot(job.normal)
-            } else {
-                out.dot(job.normal)
-            };
+            // Distant distributions hold directions towards the source, local ones the
+            // direction of travel; the cosine is against the emitting normal either way.
+            let cos = d.dot(job.normal);
             if cos <= 0.0 {
                 return Rgb::BLACK;
             }
-            let pattern = match (start, table, ev.as_mut()) {
-                (Some(start), Some(table), Some(ev)) => {
-                    // A ray arriving at the source: towards it, as the renderer sees it.
+            let pattern = match start {
+                // A ray arriving at the source: towards it, as the renderer sees it.
+                Some(start) => {
                     let toward = if job.distant { d } else { -d };
-                    let vars = crate::func::ray::RayVars {
-                        dir: toward,
-                        normal: job.normal,
-                        point: job.point,
-                        rdot: cos,
-                        ..Default::default()
-                    };
-                    let mut p = Rgb::BLACK;
-                    for b in table.resolve(start, &vars, None, ev) {
-                        if b.material.is_some() {
-                            p += b.pattern * b.weight;
-                        }
-                    }
-                    p
+                    pattern_at(world, start, job.point, job.normal, toward, cos, ev)
                 }
-                _ => Rgb::WHITE,
+                None => Rgb::WHITE,
             };
             radiance * pattern * cos
         },

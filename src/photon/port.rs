@@ -1,24 +1,25 @@
 //! Photon ports (`-apo mod`, `-apO file`): surfaces through which distant sources (sun,
-//! sky `source`s) emit instead of from a disc around the whole scene, so their photons start
-//! at the windows of an interior instead of mostly missing it.
+//! sky `source`s) emit instead of from the scene cube's faces, so their photons start at
+//! the windows of an interior instead of mostly missing it.
 //!
-//! A port emits into the half space of its normal (`-apo`/`-apo+`), the opposite one
-//! (`-apo-`) or both (`-apo0`). The flux a port passes from a source is the source's
-//! radiance times the port's area times the cone's projected solid angle on that side;
-//! occlusion outside the port is not checked (a port is taken to see its sources).
-//! Polygons only for now. An antimatter port (e.g. modifier `void`) is invisible to photons
-//! as any antimatter surface is.
+//! As RADIANCE's `getPhotonPorts`:
+//! * a port is every top-scene surface whose modifier, or the material its modifier chain
+//!   reaches, is a port modifier; surfaces whose material is a light source are skipped;
+//! * port shapes are those RADIANCE can partition: polygons, rings (discs), spheres and
+//!   cylinders (other surfaces are an "illegal photon port" error);
+//! * a port emits into the half space of its normal (`-apo`/`-apo+`), the opposite one
+//!   (`-apo-`) or both (`-apo0`: two [`Port`]s). Curved ports use the normal at each point.
+//!
+//! Photons start just behind the port, on the source's side, so that the port's own
+//! material acts on them first, "as if they had passed through it" (manual 2.2.4): a glass
+//! window transmits or reflects them, an antimatter `void` port lets them pass unchanged.
 
-use crate::geom::{Polygon, Warnings};
-use crate::material::Rgb;
+use crate::geom::{Cone, Polygon, Ring, Sphere, Warnings};
+use crate::material::Material;
 use crate::scene::{Modifier, ObjIndex, PrimType};
-use crate::source::shape::{cone_direction, mean_cosine_in_cone};
 use crate::source::{LightSource, SourceShape};
-use crate::world::World;
+use crate::world::{TableId, World};
 use glam::DVec3;
-
-/// Cone quadrature per dimension for a port's projected solid angle.
-const QUADRATURE: usize = 24;
 
 /// Which side a port emits to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,23 +43,98 @@ pub struct PortSpec {
 pub enum PortError {
     #[error("photon port modifier \"{0}\" is used by no surface of the scene")]
     Unused(String),
-    #[error("photon port \"{name}\" is a {kind}: only polygons can be ports (not yet supported)")]
-    NotPolygon { name: String, kind: String },
-    #[error("photon port \"{0}\" is a degenerate polygon")]
+    #[error("illegal photon port \"{name}\": a {kind} (ports are polygons, rings, spheres or cylinders)")]
+    IllegalShape { name: String, kind: String },
+    #[error("photon port \"{0}\" is a degenerate surface")]
     Degenerate(String),
     #[error("photon ports were given, but the scene has no distant source (`source`) to emit through them")]
     NoDistantSource,
 }
 
-/// One emitting side of a port polygon.
+/// One emitting side of a port surface.
 #[derive(Clone, Debug)]
 pub struct Port {
     pub name: String,
     /// The port's primitive (top scene): its own surface never occludes it.
     pub prim: ObjIndex,
     pub shape: SourceShape,
-    /// Unit normal of the emitting side.
-    pub normal: DVec3,
+    /// +1 when the port emits along the shape's (outward) normal, -1 against it.
+    pub side: f64,
+}
+
+impl Port {
+    /// Whether the emitting normal is the same everywhere (polygons and rings).
+    pub fn is_flat(&self) -> bool {
+        matches!(
+            self.shape,
+            SourceShape::Polygon { .. } | SourceShape::Ring { .. }
+        )
+    }
+
+    /// The emitting normal of a flat port (photons enter the space it points into); the
+    /// normal at the centre for curved ones.
+    pub fn normal(&self) -> DVec3 {
+        let n = match &self.shape {
+            SourceShape::Polygon { polygon, .. } => polygon.normal,
+            SourceShape::Ring { normal, .. } => *normal,
+            shape => crate::source::partition::surface_point(shape, 0.5, 0.5).1,
+        };
+        n * self.side
+    }
+}
+
+/// Whether `name` designates the port modifier of surface `prim`: its own modifier, or the
+/// material its chain reaches (RADIANCE resolves ports through `findmaterial`).
+fn is_port(world: &World, m: ObjIndex, name: &str) -> bool {
+    if world.scene.get(m).name == name {
+        return true;
+    }
+    world
+        .material_in(TableId::Scene(0), m)
+        .is_some_and(|e| world.scene.get(e.index).name == name)
+}
+
+/// The emitting shape of port surface `prim`.
+fn port_shape(world: &World, index: ObjIndex) -> Result<SourceShape, PortError> {
+    let prim = world.scene.get(index);
+    let r = &prim.args.reals;
+    let mut w = Warnings::default();
+    let degenerate = |_| PortError::Degenerate(prim.name.clone());
+    Ok(match prim.kind {
+        PrimType::Polygon => SourceShape::polygon(Polygon::from_args(r, &mut w).map_err(degenerate)?),
+        PrimType::Ring => {
+            let g = Ring::from_args(r, &mut w).map_err(degenerate)?;
+            SourceShape::Ring {
+                centre: g.center,
+                normal: g.normal,
+                inner: g.inner,
+                outer: g.outer,
+            }
+        }
+        PrimType::Sphere => {
+            let s = Sphere::from_args(r, false, &mut w).map_err(degenerate)?;
+            SourceShape::Sphere {
+                centre: s.center,
+                radius: s.radius,
+            }
+        }
+        PrimType::Cylinder => {
+            let c = Cone::cylinder_from_args(r, false, &mut w).map_err(degenerate)?;
+            SourceShape::Cylinder {
+                base: c.p0,
+                axis: c.axis,
+                length: c.length,
+                radius: c.r0,
+                inward: false,
+            }
+        }
+        kind => {
+            return Err(PortError::IllegalShape {
+                name: prim.name.clone(),
+                kind: kind.to_string(),
+            })
+        }
+    })
 }
 
 /// The port sides of the scene's surfaces with the given modifiers.
@@ -74,31 +150,30 @@ pub fn collect(world: &World, specs: &[PortSpec]) -> Result<Vec<Port>, PortError
             let Modifier::Index(m) = prim.modifier else {
                 continue;
             };
-            if scene.get(m).name != spec.modifier {
+            if !is_port(world, m, &spec.modifier) {
                 continue;
             }
             used = true;
-            if prim.kind != PrimType::Polygon {
-                return Err(PortError::NotPolygon {
-                    name: prim.name.clone(),
-                    kind: prim.kind.to_string(),
-                });
+            // A light source is no port (RADIANCE skips them too).
+            let light = world
+                .material_in(TableId::Scene(0), m)
+                .is_some_and(|e| matches!(e.material, Material::Emitter(_)));
+            if light {
+                continue;
             }
-            let polygon = Polygon::from_args(&prim.args.reals, &mut Warnings::default())
-                .map_err(|_| PortError::Degenerate(prim.name.clone()))?;
-            let n = polygon.normal;
-            let shape = SourceShape::polygon(polygon);
+            let index = index as ObjIndex;
+            let shape = port_shape(world, index)?;
             let sides: &[f64] = match spec.side {
                 PortSide::Front => &[1.0],
                 PortSide::Back => &[-1.0],
                 PortSide::Both => &[1.0, -1.0],
             };
-            for &s in sides {
+            for &side in sides {
                 ports.push(Port {
                     name: prim.name.clone(),
-                    prim: index as ObjIndex,
+                    prim: index,
                     shape: shape.clone(),
-                    normal: n * s,
+                    side,
                 });
             }
         }
@@ -107,79 +182,13 @@ pub fn collect(world: &World, specs: &[PortSpec]) -> Result<Vec<Port>, PortError
         }
     }
     if !ports.is_empty() && !world.sources.iter().any(LightSource::is_distant) {
-        return Err(PortError::NoDistantSource);
+        // Skies are distant glows, not in `world.sources`: look at every photon emitter.
+        if !crate::source::photon_emitters(world)
+            .iter()
+            .any(LightSource::is_distant)
+        {
+            return Err(PortError::NoDistantSource);
+        }
     }
     Ok(ports)
-}
-
-impl Port {
-    /// Flux that `source` (distant) sends through this side, and the mean cosine over its
-    /// cone (the weight normaliser of [`Port::sample`]).
-    pub fn flux(&self, source: &LightSource) -> (Rgb, f64) {
-        let SourceShape::Distant {
-            direction,
-            half_angle,
-            solid_angle,
-        } = source.shape
-        else {
-            return (Rgb::BLACK, 0.0);
-        };
-        let cos_max = half_angle.cos();
-        // Directions of travel are -to_source: count the port's side facing the source.
-        let mean = mean_cosine_in_cone(direction, cos_max, -self.normal, QUADRATURE);
-        (
-            source.emitter.radiance * (self.shape.area() * solid_angle * mean),
-            mean,
-        )
-    }
-
-    /// An emission point and direction of travel from four uniform numbers, and the weight
-    /// that keeps the mean flux of samples at [`Port::flux`].
-    pub fn sample(&self, source: &LightSource, mean_cos: f64, u: [f64; 4]) -> (DVec3, DVec3, f64) {
-        let SourceShape::Distant {
-            direction,
-            half_angle,
-            ..
-        } = source.shape
-        else {
-            return (DVec3::ZERO, DVec3::Z, 0.0);
-        };
-        let point = self.point(u[0], u[1]);
-        let dir = -cone_direction(direction, half_angle.cos(), u[2], u[3]);
-        let w = if mean_cos > 0.0 {
-            dir.dot(self.normal).max(0.0) / mean_cos
-        } else {
-            0.0
-        };
-        (point, dir, w)
-    }
-
-    /// A point uniform on the polygon (rejection in its bounding rectangle).
-    fn point(&self, s: f64, t: f64) -> DVec3 {
-        let SourceShape::Polygon {
-            polygon,
-            centroid,
-            u,
-            v,
-            umin,
-            umax,
-            vmin,
-            vmax,
-            ..
-        } = &self.shape
-        else {
-            return DVec3::ZERO;
-        };
-        let (mut a, mut b) = (s, t);
-        for k in 0..64u64 {
-            let p = *centroid + *u * (umin + a * (umax - umin)) + *v * (vmin + b * (vmax - vmin));
-            if polygon.contains(p) {
-                return p;
-            }
-            let h = crate::sampling::mix64(a.to_bits() ^ b.to_bits().rotate_left(17) ^ k);
-            a = (h >> 11) as f64 / (1u64 << 53) as f64;
-            b = (crate::sampling::mix64(h) >> 11) as f64 / (1u64 << 53) as f64;
-        }
-        *centroid
-    }
 }

@@ -40,6 +40,34 @@ pub struct Deposit {
     pub material: MaterialRef,
 }
 
+/// What limits a photon's first flight: a local glow's radius, and the port it was emitted
+/// through (see [`super::emission::Emitted`]).
+#[derive(Clone, Copy, Debug)]
+struct FirstFlight {
+    /// Distance left before the flight ends (infinite: no limit).
+    max_dist: f64,
+    port: Option<crate::scene::ObjIndex>,
+}
+
+impl FirstFlight {
+    /// After the first scattering event.
+    const DONE: FirstFlight = FirstFlight {
+        max_dist: f64::INFINITY,
+        port: None,
+    };
+
+    /// Whether scattering from `incoming` to `outgoing` at `hit` is the photon passing
+    /// straight through its own port (the port's material acts on it, but the renderer
+    /// sees light through a window as direct, so it is no bounce and no caustic).
+    fn crosses_port(&self, hit: &crate::geom::Hit, incoming: DVec3, outgoing: DVec3) -> bool {
+        let Some(port) = self.port else {
+            return false;
+        };
+        let own = hit.scene == 0 && hit.mesh.is_none() && hit.chain.as_slice() == [port];
+        own && incoming.dot(outgoing) > 1.0 - 1e-9
+    }
+}
+
 /// What ended a path (for statistics and the runaway warning).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PathEnd {
@@ -126,22 +154,33 @@ impl<'w> PathTracer<'w> {
     /// Traces path `index`, handing each deposit to `deposit`.
     pub fn trace(&self, index: u64, deposit: &mut impl FnMut(Deposit)) -> PathEnd {
         let mut rng = stream(self.seed, PHOTON_DOMAIN, index);
-        let e = self.emission.emit(index, &mut rng);
+        // Made at the path's first patterned emission or hit.
+        let mut modifiers = None;
+        let e = self
+            .emission
+            .emit(self.world, index, &mut rng, &mut modifiers);
         let mut flux = e.flux;
         if flux.avg() <= 0.0 {
             return PathEnd::Absorbed;
         }
         let mut ray = Ray::new(e.origin + e.dir * self.offset, e.dir);
         let source = u16::try_from(e.source).unwrap_or(u16::MAX);
-        self.follow(&mut ray, &mut flux, source, &mut rng, deposit)
+        let first = FirstFlight {
+            max_dist: e.max_dist,
+            port: e.port,
+        };
+        self.follow(&mut ray, &mut flux, source, first, &mut rng, &mut modifiers, deposit)
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn follow(
         &self,
         ray: &mut Ray,
         flux: &mut Rgb,
         source: u16,
+        mut first: FirstFlight,
         rng: &mut SampleRng,
+        modifiers: &mut Option<crate::modifier::ModifierEval<'w>>,
         deposit: &mut impl FnMut(Deposit),
     ) -> PathEnd {
         let mut bounces = 0u64;
@@ -149,21 +188,20 @@ impl<'w> PathTracer<'w> {
         let mut travelled = 0.0;
         let mut medium: Option<Rgb> = None;
         let mut clip = ClipSet::default();
-        // Made at the path's first patterned hit.
-        let mut modifiers = None;
         // The participating medium the photon is in (`volume.rs`).
         let mut in_medium = self.volume.as_ref().map(|v| v.start(self.world, ray));
         let geometry = &self.world.geometry;
         'bounce: loop {
             for _ in 0..MAX_PASSES {
+                let reach = first.max_dist;
                 let hit = if clip.0.is_empty() {
-                    geometry.intersect(ray, f64::INFINITY)
+                    geometry.intersect(ray, reach)
                 } else {
                     let c = &clip;
-                    geometry.intersect_filtered(ray, f64::INFINITY, &|h| !is_clipped(h, c))
+                    geometry.intersect_filtered(ray, reach, &|h| !is_clipped(h, c))
                 };
                 if let Some(m) = in_medium.as_ref() {
-                    let surface = hit.as_ref().map_or(f64::INFINITY, |h| h.t);
+                    let surface = hit.as_ref().map_or(reach, |h| h.t);
                     let bounds = self.world.geometry.bounds();
                     match volume::fly(m, ray, surface, &bounds, flux, rng) {
                         Flight::Through => {}
@@ -190,6 +228,7 @@ impl<'w> PathTracer<'w> {
                                 return PathEnd::Absorbed;
                             };
                             caustic = false;
+                            first = FirstFlight::DONE;
                             bounces += 1;
                             if self.max_bounces > 0 && bounces > self.max_bounces {
                                 return PathEnd::Runaway;
@@ -202,6 +241,7 @@ impl<'w> PathTracer<'w> {
                 let Some(hit) = hit else {
                     return PathEnd::Escaped;
                 };
+                first.max_dist -= hit.t;
                 travelled += hit.t;
                 if self.max_distance > 0.0 && travelled > self.max_distance {
                     return PathEnd::TooFar;
@@ -305,6 +345,13 @@ impl<'w> PathTracer<'w> {
                         if flux.avg() <= 0.0 {
                             return PathEnd::Absorbed;
                         }
+                        if first.crosses_port(&hit, ray.dir, dir) {
+                            // Straight through the port (a glass window): still emission.
+                            first = FirstFlight::DONE;
+                            *ray = hit.spawn_ray(dir);
+                            continue 'bounce;
+                        }
+                        first = FirstFlight::DONE;
                         caustic = path.is_caustic();
                         if let (Some(ms), Some(v)) = (in_medium.as_mut(), self.volume.as_ref()) {
                             *ms = ms.after_surface(m, &v.global);

@@ -42,7 +42,7 @@ fn big_lights_emit_evenly_from_their_partitions() {
     let mut counts = [0u32; 16];
     for i in 0..n {
         let mut rng = crate::sampling::stream(1, 2, i);
-        let e = plan.emit(i, &mut rng);
+        let e = plan.emit(&w, i, &mut rng, &mut None);
         assert!(e.dir.z < 0.0 && (e.origin.z - 1.0).abs() < 1e-9);
         assert!((e.flux.avg() - PI).abs() < 1e-9, "equal flux photons");
         let (cx, cy) = ((e.origin.x * 4.0) as usize, (e.origin.y * 4.0) as usize);
@@ -74,7 +74,7 @@ fn a_brightfunc_lobe_shapes_emission() {
     let mut sum = 0.0;
     for i in 0..n {
         let mut rng = crate::sampling::stream(5, 0, i);
-        let e = plan.emit(i, &mut rng);
+        let e = plan.emit(&w, i, &mut rng, &mut None);
         sum += -e.dir.z;
     }
     // The cosine's standard deviation under cos^5 is 0.124: 4 sigma / sqrt(n) = 0.0035,
@@ -96,7 +96,7 @@ fn a_half_bright_sky_emits_from_the_cube_in_proportion() {
     let mut bright = 0;
     for i in 0..n {
         let mut rng = crate::sampling::stream(2, 0, i);
-        let e = plan.emit(i, &mut rng);
+        let e = plan.emit(&w, i, &mut rng, &mut None);
         assert!(e.dir.z <= 1e-12, "sky photons travel down");
         if e.dir.x < 0.0 {
             bright += 1;
@@ -136,7 +136,7 @@ fn ports_emit_nothing_where_they_do_not_see_the_source() {
     assert!((got / open - 1.0).abs() < 1.0 / 14.0, "{got} vs {open}");
     for i in 0..2000 {
         let mut rng = crate::sampling::stream(4, 0, i);
-        let e = plan.emit(i, &mut rng);
+        let e = plan.emit(&w, i, &mut rng, &mut None);
         assert!(e.origin.x > 0.5 - 0.075, "{:?}", e.origin);
         assert!(e.dir.z < 0.0);
     }
