@@ -346,12 +346,16 @@ fn distant_sources_emit_through_ports() {
         .iter()
         .all(|p| p.pos.iter().all(|&c| (-1e-6..=1.0 + 1e-6).contains(&c))));
     // Sun flux through the 1 m^2 port: 1e4 x solid angle of a 0.5 degree disc (cos 1 at
-    // normal incidence), plus the lamp's 1000 pi 1e-4. Direct deposits carry each
-    // emission's flux once (weights vary by < 1e-5 over the sun's cone): 1 % for rounding.
+    // normal incidence) times the glass's transmittance (port photons cross the port's
+    // material, as RADIANCE's: T = (1 - R)^2 t / (1 - R^2 t^2), R = 0.0426, t = 0.9), plus
+    // the lamp's 1000 pi 1e-4. Whether a sun photon passes is a coin with p = T: relative
+    // sd 0.6 % of the total for ~4k photons; 2 % is over 3 sigma plus rounding.
     let omega = 2.0 * std::f64::consts::PI * (1.0 - (0.25f64).to_radians().cos());
-    let want = 1e4 * omega + 1000.0 * std::f64::consts::PI * 1e-4;
+    let r = (0.52f64 / 2.52).powi(2);
+    let t = (1.0 - r).powi(2) * 0.9 / (1.0 - r * r * 0.81);
+    let want = 1e4 * omega * t + 1000.0 * std::f64::consts::PI * 1e-4;
     let got: f64 = d.iter().map(|p| p.flux[0] as f64).sum();
-    assert!((got / want - 1.0).abs() < 0.01, "{got} vs {want}");
+    assert!((got / want - 1.0).abs() < 0.02, "{got} vs {want}");
     // A port modifier no surface uses is an error.
     let out = mkpmap(
         dir.path(),

@@ -1,6 +1,7 @@
 //! mkpmap's emission: skies (a patterned `glow` on a distant `source`) from the scene cube,
-//! gensky's CIE sky against its integrated irradiance, photon ports half occluded, a
-//! patterned local light, and Ctrl-C leaving nothing behind.
+//! gensky's CIE sky against its integrated irradiance, photon ports half occluded, glass
+//! and antimatter ports, a glow's radius, a patterned local light, and Ctrl-C leaving
+//! nothing behind.
 
 use radphoton_storage::{CacheOptions, Photon, PhotonMap};
 use std::f64::consts::PI;
@@ -138,10 +139,19 @@ fn gensky_overcast_sky_irradiance_through_mkpmap() {
 /// A 2 x 2 floor, a 1 x 1 glass skylight at z = 1 (x, y in 0..1) as the port emitting
 /// down, the sun overhead, and `extra`.
 fn port_scene(extra: &str) -> String {
-    "void light sunlight\n0\n0\n3 1e4 1e4 1e4\nsunlight source sun\n0\n0\n4 0 0 1 0.5\n\
-     void glass pane\n0\n0\n3 .9 .9 .9\n\
-     pane polygon skylight\n0\n0\n12 0 0 1 1 0 1 1 1 1 0 1 1\n"
+    port_scene_of(GLASS_PANE, extra)
+}
+
+const GLASS_PANE: &str = "void glass pane\n0\n0\n3 .9 .9 .9\n";
+/// An invisible port (manual 2.2.4).
+const VOID_PANE: &str = "void antimatter pane\n1 void\n0\n0\n";
+
+/// [`port_scene`] with the skylight's material `pane` defined by `pane`.
+fn port_scene_of(pane: &str, extra: &str) -> String {
+    "void light sunlight\n0\n0\n3 1e4 1e4 1e4\nsunlight source sun\n0\n0\n4 0 0 1 0.5\n"
         .to_string()
+        + pane
+        + "pane polygon skylight\n0\n0\n12 0 0 1 1 0 1 1 1 1 0 1 1\n"
         + FLOOR
         + extra
 }
@@ -150,8 +160,8 @@ fn port_scene(extra: &str) -> String {
 fn a_port_half_under_an_overhang_emits_from_its_open_half() {
     let dir = tempfile::tempdir().unwrap();
     let overhang = "ground_mat polygon overhang\n0\n0\n12 -0.2 -0.2 1.5 0.5 -0.2 1.5 0.5 1.2 1.5 -0.2 1.2 1.5\n";
-    octree(dir.path(), "shade", &port_scene(overhang));
-    octree(dir.path(), "open", &port_scene(""));
+    octree(dir.path(), "shade", &port_scene_of(VOID_PANE, overhang));
+    octree(dir.path(), "open", &port_scene_of(VOID_PANE, ""));
     // Scene cube 2 m, -ds 0.05: 0.1 m port cells, their edges on x = 0.5.
     let args = |oct: &'static str, map: &'static str| {
         ["-ds", "0.05", "-apo-", "pane", "-apd", map, "5k", oct]
@@ -176,6 +186,67 @@ fn a_port_half_under_an_overhang_emits_from_its_open_half() {
         "photons under the overhang"
     );
     assert!(open.iter().any(|p| p.pos[0] < 0.5));
+}
+
+#[test]
+fn a_glass_port_scatters_its_photons_and_an_antimatter_one_is_invisible() {
+    let dir = tempfile::tempdir().unwrap();
+    octree(dir.path(), "glass", &port_scene_of(GLASS_PANE, ""));
+    octree(dir.path(), "void", &port_scene_of(VOID_PANE, ""));
+    let args = |oct: &'static str, map: &'static str| ["-apo-", "pane", "-apd", map, "5k", oct];
+    mkpmap(dir.path(), &args("glass.oct", "g.dpm"));
+    mkpmap(dir.path(), &args("void.oct", "v.dpm"));
+    let sum = |m: &str| {
+        photons(&dir.path().join(m))
+            .iter()
+            .map(|p| p.flux[0] as f64)
+            .sum::<f64>()
+    };
+    let omega = 2.0 * PI * (1.0 - 0.25f64.to_radians().cos());
+    let through = 1e4 * omega;
+    // The invisible port passes everything (rounding 1 %), ...
+    let v = sum("v.dpm");
+    assert!((v / through - 1.0).abs() < 0.01, "{v} vs {through}");
+    // ... the glass its transmittance at normal incidence (RADIANCE's glass with
+    // transmissivity 0.9 and n = 1.52: T = (1 - R)^2 t / (1 - R^2 t^2), R = 0.0426), the
+    // rest reflected up and lost. The stored photons crossed the glass straight: still
+    // direct photons (the renderer sees the sun through glass directly).
+    let r = (0.52f64 / 2.52).powi(2);
+    let t = (1.0 - r).powi(2) * 0.9 / (1.0 - r * r * 0.81);
+    let g = sum("g.dpm");
+    // Each of ~6k emissions passes with probability T: relative sd sqrt((1 - T) / (T n))
+    // = 0.6 %; 2.5 % is 4 sigma.
+    assert!((g / (t * through) - 1.0).abs() < 0.025, "{g} vs {}", t * through);
+}
+
+#[test]
+fn a_glow_radius_limits_how_far_its_photons_reach() {
+    let dir = tempfile::tempdir().unwrap();
+    // A glow ball (radius 0.1) 1 m over the middle of a 4 x 4 floor, with a radius of
+    // influence of 1.5 m (RADIANCE's mkpmap ends its photons' first flight there).
+    let scene = "void glow g\n0\n0\n4 10 10 10 1.5\ng sphere ball\n0\n0\n4 0 0 1 .1\n\
+                 void plastic ground_mat\n0\n0\n5 .2 .2 .2 0 0\n\
+                 ground_mat polygon floor\n0\n0\n12 -2 -2 0 2 -2 0 2 2 0 -2 2 0\n";
+    octree(dir.path(), "glow", scene);
+    mkpmap(dir.path(), &["-apd", "d.dpm", "5k", "glow.oct"]);
+    let p = photons(&dir.path().join("d.dpm"));
+    assert!(p.len() > 4000);
+    // From a point of the ball (at least 0.9 m up, within 0.1 m of the axis) 1.5 m reach
+    // the floor within sqrt(1.5^2 - 0.9^2) + 0.1 = 1.3 m of the axis.
+    let far = p
+        .iter()
+        .map(|p| (p.pos[0] as f64).hypot(p.pos[1] as f64))
+        .fold(0.0, f64::max);
+    assert!(far < 1.3, "{far}");
+    // With a radius beyond the floor they spread over all of it.
+    let open = scene.replace("10 10 10 1.5", "10 10 10 100");
+    octree(dir.path(), "open", &open);
+    mkpmap(dir.path(), &["-apd", "o.dpm", "5k", "open.oct"]);
+    let far = photons(&dir.path().join("o.dpm"))
+        .iter()
+        .map(|p| (p.pos[0] as f64).hypot(p.pos[1] as f64))
+        .fold(0.0, f64::max);
+    assert!(far > 1.8, "{far}");
 }
 
 #[test]

@@ -158,3 +158,130 @@ fn ports_emit_nothing_where_they_do_not_see_the_source() {
     assert!((all / (2.0 * open) - 1.0).abs() < 1e-3, "{all}");
     let _ = DVec3::ZERO;
 }
+
+/// Ports of modifier `pane` in `w`, emitting to `side`.
+fn ports_of(w: &World, side: PortSide) -> Vec<port::Port> {
+    port::collect(
+        w,
+        &[PortSpec {
+            modifier: "pane".into(),
+            side,
+        }],
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_sky_gradient_through_a_port_follows_the_pattern_per_direction() {
+    // Sky radiance Dz (zero at the horizon, 1 at the zenith) through a 1 x 1 skylight
+    // port emitting down. Flux per m^2 of port from directions with cos(theta) in
+    // [c0, c1]: 2 pi (c1^3 - c0^3) / 3; the bands below carry a quarter each.
+    let w = with_floor(
+        "void brightfunc grad 2 Dz . 0 0\ngrad glow skyglow 0 0 4 1 1 1 0\n\
+         skyglow source sky 0 0 4 0 0 1 180\n\
+         void antimatter pane 1 void 0 0\n\
+         pane polygon port 0 0 12 0 0 1 1 0 1 1 1 1 0 1 1\n",
+    );
+    let ports = ports_of(&w, PortSide::Back);
+    // -dp 8: a 4 x 13 grid over the hemisphere, cells 0.25 wide in cos(theta) whose edges
+    // do not match the bands', so photons carrying their cell's value would misplace flux
+    // across the band edges; each photon's own direction makes every band exact.
+    let plan = EmissionPlan::build(&w, &ports, &params(0.5, 8.0), 9).unwrap();
+    let total = 2.0 * PI / 3.0;
+    let edges = [0.0, 0.25f64.cbrt(), 0.5f64.cbrt(), 0.75f64.cbrt(), 1.0];
+    let n = 40_000;
+    let mut sum = [0.0; 4];
+    let mut sq = [0.0; 4];
+    let mut ev = None;
+    for i in 0..n {
+        let mut rng = crate::sampling::stream(8, 0, i);
+        let e = plan.emit(&w, i, &mut rng, &mut ev);
+        assert!(e.port.is_some() && e.dir.z < 0.0);
+        // Starts just above the port, so the port's (antimatter) surface is crossed.
+        assert!(e.origin.z > 1.0 && e.origin.z < 1.0 + 1e-5, "{:?}", e.origin);
+        let c = -e.dir.z;
+        let b = edges.partition_point(|&x| x <= c).clamp(1, 4) - 1;
+        let f = e.flux.avg();
+        sum[b] += f;
+        sq[b] += f * f;
+    }
+    for b in 0..4 {
+        let mean = sum[b] / n as f64;
+        // Standard error of the band's mean flux per emission, from the samples.
+        let se = ((sq[b] / n as f64 - mean * mean) / n as f64).sqrt();
+        let want = total / 4.0;
+        assert!(
+            (mean - want).abs() < 4.0 * se,
+            "band {b}: {mean} vs {want} (se {se})"
+        );
+        assert!(se < 0.03 * want, "band {b}: se {se}");
+    }
+}
+
+#[test]
+fn ring_and_sphere_ports_pass_the_sun_over_their_projected_area() {
+    let sun = "void light sunlight 0 0 3 1e4 1e4 1e4\nsunlight source sun 0 0 4 0 0 1 0.5\n";
+    let omega = 2.0 * PI * (1.0 - 0.25f64.to_radians().cos());
+    // A disc of radius 0.4 at z = 1 facing up, emitting down.
+    let w = with_floor(&format!(
+        "{sun}void antimatter pane 1 void 0 0\npane ring disc 0 0 8 .5 .5 1 0 0 1 0 .4\n"
+    ));
+    let plan = EmissionPlan::build(&w, &ports_of(&w, PortSide::Back), &params(0.05, 1000.0), 1)
+        .unwrap();
+    let want = 1e4 * omega * PI * 0.16;
+    // Flat port facing the sun: every partition at normal incidence, the area exact.
+    assert!((plan.total_flux().avg() / want - 1.0).abs() < 1e-3);
+    // The same disc emitting up (towards the sun's side) passes nothing.
+    assert!(EmissionPlan::build(&w, &ports_of(&w, PortSide::Front), &params(0.05, 1000.0), 1).is_err());
+    // A sphere of radius 0.3 emitting inwards: its sunlit half's partitions, each at its
+    // own cosine, add up to the disc it casts (pi r^2). Partitions of 0.06 m (a tenth of
+    // the diameter) about their centres' normals: 1 %.
+    let w = with_floor(&format!(
+        "{sun}void antimatter pane 1 void 0 0\npane sphere ball 0 0 4 .5 .5 .5 .3\n"
+    ));
+    let plan = EmissionPlan::build(&w, &ports_of(&w, PortSide::Back), &params(0.05, 1000.0), 1)
+        .unwrap();
+    let want = 1e4 * omega * PI * 0.09;
+    let got = plan.total_flux().avg();
+    assert!((got / want - 1.0).abs() < 0.01, "{got} vs {want}");
+    let mut ev = None;
+    for i in 0..500 {
+        let mut rng = crate::sampling::stream(6, 0, i);
+        let e = plan.emit(&w, i, &mut rng, &mut ev);
+        // Photons start on the upper half (just outside it) and head down into the ball.
+        let r = (e.origin - DVec3::new(0.5, 0.5, 0.5)).length();
+        assert!(e.origin.z > 0.5 - 1e-9 && (r - 0.3).abs() < 1e-5, "{:?}", e.origin);
+        assert!(e.dir.z < 0.0);
+    }
+}
+
+#[test]
+fn only_partitionable_surfaces_are_ports() {
+    let w = with_floor(
+        "void light sunlight 0 0 3 1 1 1\nsunlight source sun 0 0 4 0 0 1 0.5\n\
+         void glass pane 0 0 3 .9 .9 .9\npane cone c 0 0 8 0 0 1 0 0 2 .5 .2\n",
+    );
+    let e = port::collect(
+        &w,
+        &[PortSpec {
+            modifier: "pane".into(),
+            side: PortSide::Front,
+        }],
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("illegal photon port \"c\": a cone"), "{e}");
+}
+
+#[test]
+fn a_local_glow_radius_bounds_the_first_flight() {
+    let w = with_floor("void glow g 0 0 4 1 1 1 0.75\ng sphere ball 0 0 4 .5 .5 1 .1\n");
+    let plan = EmissionPlan::build(&w, &[], &params(0.1, 1000.0), 1).unwrap();
+    let mut rng = crate::sampling::stream(1, 0, 0);
+    let e = plan.emit(&w, 0, &mut rng, &mut None);
+    assert_eq!(e.max_dist, 0.75);
+    assert!(e.port.is_none());
+    let w = with_floor("void light g 0 0 3 1 1 1\ng sphere ball 0 0 4 .5 .5 1 .1\n");
+    let plan = EmissionPlan::build(&w, &[], &params(0.1, 1000.0), 1).unwrap();
+    let e = plan.emit(&w, 0, &mut rng, &mut None);
+    assert_eq!(e.max_dist, f64::INFINITY);
+}
