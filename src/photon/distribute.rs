@@ -239,6 +239,14 @@ struct Progress {
 }
 
 impl Progress {
+    /// Paths emitted in this pass and photons stored per slot.
+    fn counts(&self) -> (u64, [u64; SLOTS]) {
+        (
+            self.emitted.load(Ordering::Relaxed),
+            std::array::from_fn(|k| self.stored[k].load(Ordering::Relaxed)),
+        )
+    }
+
     fn line(&self, start: Instant) -> String {
         let e = self.emitted.load(Ordering::Relaxed);
         let p = self.planned.load(Ordering::Relaxed).max(1);
@@ -336,6 +344,7 @@ fn reporter(
     let interval = params.report_interval;
     let mut next = interval;
     let mut ticks = 0u64;
+    let mut last = (0, [0; SLOTS]);
     while !done.load(Ordering::Relaxed) {
         std::thread::sleep(Duration::from_millis(50));
         ticks += 1;
@@ -343,7 +352,12 @@ fn reporter(
             (hook.0)(&progress.snapshot(start));
         }
         if interval > 0.0 && start.elapsed().as_secs_f64() >= next {
-            log(&progress.line(start));
+            // Nothing new while the maps are sorted and written: no repeated lines.
+            let now = progress.counts();
+            if now != last {
+                log(&progress.line(start));
+                last = now;
+            }
             next += interval;
         }
     }
@@ -496,7 +510,10 @@ fn distribute(
             outcomes.push(MapOutcome {
                 kind: r.kind,
                 path: r.path.clone(),
-                target: r.target,
+                // A precomputed map keeps -apP of its global photons (man page, -app).
+                target: r.precompute.as_ref().map_or(r.target, |p| {
+                    ((r.target as f64 * p.fraction.clamp(0.0, 1.0)).round() as u64).max(1)
+                }),
                 stored: count,
                 emitted: emit[s as usize],
                 passes: pass,

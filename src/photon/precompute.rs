@@ -57,6 +57,7 @@ pub fn build(
     let k = bandwidth + 1;
     let min = spec.min_bandwidth.map_or(k, |m| m.clamp(1, bandwidth) + 1);
     let reach2 = search_reach2(spec, bandwidth, map.header().average_flux_grey());
+    let started = std::time::Instant::now();
     let fraction = spec.fraction.clamp(0.0, 1.0);
     let first_error = Mutex::new(None);
     let blocks = map.block_count();
@@ -137,13 +138,17 @@ pub fn build(
     }
     builder.finish()?;
     let stored = tally.stored;
+    let hours = started.elapsed().as_secs_f64() / 3600.0;
     if min < k {
         log(&format!(
-            "{stored} precomputed global photons, {}, 100% done",
+            "{stored} precomputed global photons, {}, 100.0% after {hours:.3} hours",
             tally.bias.summary("global")
         ));
     } else {
-        log(&format!("{stored} precomputed global photons, 100% done"));
+        // The manual's report (section 3.4).
+        log(&format!(
+            "{stored} precomputed global photons, 100.0% after {hours:.3} hours"
+        ));
     }
     if tally.short > 0 {
         log(&format!(
