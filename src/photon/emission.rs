@@ -29,6 +29,7 @@
 
 use super::port::Port;
 use crate::geom::{MaterialRef, Polygon, Ray, Warnings};
+use crate::material::EmitterKind;
 use crate::material::Rgb;
 use crate::modifier::ModifierEval;
 use crate::sampling::{mix64, SampleRng};
@@ -36,7 +37,6 @@ use crate::scene::{Modifier, ObjIndex};
 use crate::source::partition::{partition, Cell};
 use crate::source::pdf::{Aperture, DirectionPdf};
 use crate::source::shape::cone_direction;
-use crate::material::EmitterKind;
 use crate::source::{LightSource, SourceShape};
 use crate::world::World;
 use glam::DVec3;
@@ -687,7 +687,14 @@ fn build_pdfs(
             || world.evaluator(),
             |ev, job| {
                 let before = ev.errors().0;
-                let pdf = build_one(world, &sources[job.source], starts[job.source], ev, job, params);
+                let pdf = build_one(
+                    world,
+                    &sources[job.source],
+                    starts[job.source],
+                    ev,
+                    job,
+                    params,
+                );
                 let (after, first) = (ev.errors().0, ev.errors().1.map(str::to_string));
                 (pdf, after - before, first)
             },

@@ -101,7 +101,9 @@ fn port_shape(world: &World, index: ObjIndex) -> Result<SourceShape, PortError> 
     let mut w = Warnings::default();
     let degenerate = |_| PortError::Degenerate(prim.name.clone());
     Ok(match prim.kind {
-        PrimType::Polygon => SourceShape::polygon(Polygon::from_args(r, &mut w).map_err(degenerate)?),
+        PrimType::Polygon => {
+            SourceShape::polygon(Polygon::from_args(r, &mut w).map_err(degenerate)?)
+        }
         PrimType::Ring => {
             let g = Ring::from_args(r, &mut w).map_err(degenerate)?;
             SourceShape::Ring {

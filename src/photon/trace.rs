@@ -169,7 +169,15 @@ impl<'w> PathTracer<'w> {
             max_dist: e.max_dist,
             port: e.port,
         };
-        self.follow(&mut ray, &mut flux, source, first, &mut rng, &mut modifiers, deposit)
+        self.follow(
+            &mut ray,
+            &mut flux,
+            source,
+            first,
+            &mut rng,
+            &mut modifiers,
+            deposit,
+        )
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -148,8 +148,7 @@ const VOID_PANE: &str = "void antimatter pane\n1 void\n0\n0\n";
 
 /// [`port_scene`] with the skylight's material `pane` defined by `pane`.
 fn port_scene_of(pane: &str, extra: &str) -> String {
-    "void light sunlight\n0\n0\n3 1e4 1e4 1e4\nsunlight source sun\n0\n0\n4 0 0 1 0.5\n"
-        .to_string()
+    "void light sunlight\n0\n0\n3 1e4 1e4 1e4\nsunlight source sun\n0\n0\n4 0 0 1 0.5\n".to_string()
         + pane
         + "pane polygon skylight\n0\n0\n12 0 0 1 1 0 1 1 1 1 0 1 1\n"
         + FLOOR
@@ -216,7 +215,11 @@ fn a_glass_port_scatters_its_photons_and_an_antimatter_one_is_invisible() {
     let g = sum("g.dpm");
     // Each of ~6k emissions passes with probability T: relative sd sqrt((1 - T) / (T n))
     // = 0.6 %; 2.5 % is 4 sigma.
-    assert!((g / (t * through) - 1.0).abs() < 0.025, "{g} vs {}", t * through);
+    assert!(
+        (g / (t * through) - 1.0).abs() < 0.025,
+        "{g} vs {}",
+        t * through
+    );
 }
 
 #[test]
@@ -235,7 +238,7 @@ fn a_glow_radius_limits_how_far_its_photons_reach() {
     // the floor within sqrt(1.5^2 - 0.9^2) + 0.1 = 1.3 m of the axis.
     let far = p
         .iter()
-        .map(|p| (p.pos[0] as f64).hypot(p.pos[1] as f64))
+        .map(|p| p.pos[0].hypot(p.pos[1]))
         .fold(0.0, f64::max);
     assert!(far < 1.3, "{far}");
     // With a radius beyond the floor they spread over all of it.
@@ -244,9 +247,63 @@ fn a_glow_radius_limits_how_far_its_photons_reach() {
     mkpmap(dir.path(), &["-apd", "o.dpm", "5k", "open.oct"]);
     let far = photons(&dir.path().join("o.dpm"))
         .iter()
-        .map(|p| (p.pos[0] as f64).hypot(p.pos[1] as f64))
+        .map(|p| p.pos[0].hypot(p.pos[1]))
         .fold(0.0, f64::max);
     assert!(far > 1.8, "{far}");
+}
+
+/// A closed 4 x 4 x 3 m grey room.
+const ROOM: &str = "void plastic wallmat\n0\n0\n5 .5 .5 .5 0 0\n\
+    wallmat polygon floor\n0\n0\n12 0 0 0 4 0 0 4 4 0 0 4 0\n\
+    wallmat polygon ceiling\n0\n0\n12 0 0 3 0 4 3 4 4 3 4 0 3\n\
+    wallmat polygon north\n0\n0\n12 0 4 0 4 4 0 4 4 3 0 4 3\n\
+    wallmat polygon south\n0\n0\n12 0 0 0 0 0 3 4 0 3 4 0 0\n\
+    wallmat polygon east\n0\n0\n12 4 0 0 4 0 3 4 4 3 4 4 0\n\
+    wallmat polygon west\n0\n0\n12 0 0 0 0 4 0 0 4 3 0 0 3\n";
+
+/// Photons in each map file named.
+fn counts(dir: &Path, maps: &[&str]) -> Vec<u64> {
+    maps.iter()
+        .map(|m| {
+            PhotonMap::open(dir.join(m), CacheOptions { budget_bytes: 0 })
+                .unwrap()
+                .len()
+        })
+        .collect()
+}
+
+#[test]
+fn caustic_dominated_scenes_meet_their_targets() {
+    // RADIANCE misses its targets by 0.45x to 3.2x when a strong caustic dominates; ours
+    // rescale further passes by what is missing. (a) The only light inside a glass globe:
+    // every first diffuse hit is a caustic. (b) A lamp whose shade lets light out only
+    // upwards onto a ceiling mirror: everything reaches the room via the mirror.
+    let dir = tempfile::tempdir().unwrap();
+    let globe = ROOM.to_string()
+        + "void light bulb\n0\n0\n3 100 100 100\nbulb sphere lamp\n0\n0\n4 2 2 1.5 .05\n\
+           void glass clear\n0\n0\n3 .96 .96 .96\nclear sphere globe\n0\n0\n4 2 2 1.5 .3\n";
+    let mirror = ROOM.to_string()
+        + "void plastic black\n0\n0\n5 0 0 0 0 0\n\
+           void light bulb\n0\n0\n3 100 100 100\nbulb sphere lamp\n0\n0\n4 2 2 2.7 .05\n\
+           black cylinder shade\n0\n0\n7 2 2 2.6 2 2 2.95 .15\n\
+           black ring shadebottom\n0\n0\n8 2 2 2.6 0 0 -1 0 .15\n\
+           void mirror silver\n0\n0\n3 .9 .9 .9\n\
+           silver polygon m\n0\n0\n12 1.5 2.5 2.999 2.5 2.5 2.999 2.5 1.5 2.999 1.5 1.5 2.999\n";
+    octree(dir.path(), "globe", &globe);
+    octree(dir.path(), "mirror", &mirror);
+    for oct in ["globe.oct", "mirror.oct"] {
+        mkpmap(
+            dir.path(),
+            &["-fo+", "-apg", "g.gpm", "5k", "-apc", "c.cpm", "5k", oct],
+        );
+        for (n, map) in counts(dir.path(), &["g.gpm", "c.cpm"])
+            .iter()
+            .zip(["global", "caustic"])
+        {
+            // The promise: within 10 % of the target.
+            assert!((*n as f64 / 5000.0 - 1.0).abs() < 0.10, "{oct} {map}: {n}");
+        }
+    }
 }
 
 #[test]

@@ -198,7 +198,11 @@ fn a_sky_gradient_through_a_port_follows_the_pattern_per_direction() {
         let e = plan.emit(&w, i, &mut rng, &mut ev);
         assert!(e.port.is_some() && e.dir.z < 0.0);
         // Starts just above the port, so the port's (antimatter) surface is crossed.
-        assert!(e.origin.z > 1.0 && e.origin.z < 1.0 + 1e-5, "{:?}", e.origin);
+        assert!(
+            e.origin.z > 1.0 && e.origin.z < 1.0 + 1e-5,
+            "{:?}",
+            e.origin
+        );
         let c = -e.dir.z;
         let b = edges.partition_point(|&x| x <= c).clamp(1, 4) - 1;
         let f = e.flux.avg();
@@ -226,21 +230,23 @@ fn ring_and_sphere_ports_pass_the_sun_over_their_projected_area() {
     let w = with_floor(&format!(
         "{sun}void antimatter pane 1 void 0 0\npane ring disc 0 0 8 .5 .5 1 0 0 1 0 .4\n"
     ));
-    let plan = EmissionPlan::build(&w, &ports_of(&w, PortSide::Back), &params(0.05, 1000.0), 1)
-        .unwrap();
+    let plan =
+        EmissionPlan::build(&w, &ports_of(&w, PortSide::Back), &params(0.05, 1000.0), 1).unwrap();
     let want = 1e4 * omega * PI * 0.16;
     // Flat port facing the sun: every partition at normal incidence, the area exact.
     assert!((plan.total_flux().avg() / want - 1.0).abs() < 1e-3);
     // The same disc emitting up (towards the sun's side) passes nothing.
-    assert!(EmissionPlan::build(&w, &ports_of(&w, PortSide::Front), &params(0.05, 1000.0), 1).is_err());
+    assert!(
+        EmissionPlan::build(&w, &ports_of(&w, PortSide::Front), &params(0.05, 1000.0), 1).is_err()
+    );
     // A sphere of radius 0.3 emitting inwards: its sunlit half's partitions, each at its
     // own cosine, add up to the disc it casts (pi r^2). Partitions of 0.06 m (a tenth of
     // the diameter) about their centres' normals: 1 %.
     let w = with_floor(&format!(
         "{sun}void antimatter pane 1 void 0 0\npane sphere ball 0 0 4 .5 .5 .5 .3\n"
     ));
-    let plan = EmissionPlan::build(&w, &ports_of(&w, PortSide::Back), &params(0.05, 1000.0), 1)
-        .unwrap();
+    let plan =
+        EmissionPlan::build(&w, &ports_of(&w, PortSide::Back), &params(0.05, 1000.0), 1).unwrap();
     let want = 1e4 * omega * PI * 0.09;
     let got = plan.total_flux().avg();
     assert!((got / want - 1.0).abs() < 0.01, "{got} vs {want}");
@@ -250,7 +256,11 @@ fn ring_and_sphere_ports_pass_the_sun_over_their_projected_area() {
         let e = plan.emit(&w, i, &mut rng, &mut ev);
         // Photons start on the upper half (just outside it) and head down into the ball.
         let r = (e.origin - DVec3::new(0.5, 0.5, 0.5)).length();
-        assert!(e.origin.z > 0.5 - 1e-9 && (r - 0.3).abs() < 1e-5, "{:?}", e.origin);
+        assert!(
+            e.origin.z > 0.5 - 1e-9 && (r - 0.3).abs() < 1e-5,
+            "{:?}",
+            e.origin
+        );
         assert!(e.dir.z < 0.0);
     }
 }
@@ -269,7 +279,10 @@ fn only_partitionable_surfaces_are_ports() {
         }],
     )
     .unwrap_err();
-    assert!(e.to_string().contains("illegal photon port \"c\": a cone"), "{e}");
+    assert!(
+        e.to_string().contains("illegal photon port \"c\": a cone"),
+        "{e}"
+    );
 }
 
 #[test]
