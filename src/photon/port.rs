@@ -49,6 +49,8 @@ pub enum PortError {
     Degenerate(String),
     #[error("photon ports were given, but the scene has no distant source (`source`) to emit through them")]
     NoDistantSource,
+    #[error("no valid photon ports found: the port modifiers are used only by light sources")]
+    NoValidPorts,
 }
 
 /// One emitting side of a port surface.
@@ -182,6 +184,9 @@ pub fn collect(world: &World, specs: &[PortSpec]) -> Result<Vec<Port>, PortError
         if !used {
             return Err(PortError::Unused(spec.modifier.clone()));
         }
+    }
+    if ports.is_empty() && !specs.is_empty() {
+        return Err(PortError::NoValidPorts);
     }
     if !ports.is_empty() && !world.sources.iter().any(LightSource::is_distant) {
         // Skies are distant glows, not in `world.sources`: look at every photon emitter.

@@ -283,6 +283,20 @@ fn only_partitionable_surfaces_are_ports() {
         e.to_string().contains("illegal photon port \"c\": a cone"),
         "{e}"
     );
+    // Light sources are never ports (RADIANCE skips them); none left is an error.
+    let w = with_floor(
+        "void light sunlight 0 0 3 1 1 1\nsunlight source sun 0 0 4 0 0 1 0.5\n\
+         void light pane 0 0 3 1 1 1\npane polygon p 0 0 12 0 0 1 1 0 1 1 1 1 0 1 1\n",
+    );
+    let e = port::collect(
+        &w,
+        &[PortSpec {
+            modifier: "pane".into(),
+            side: PortSide::Front,
+        }],
+    )
+    .unwrap_err();
+    assert_eq!(e, port::PortError::NoValidPorts);
 }
 
 #[test]
