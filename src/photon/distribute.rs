@@ -236,6 +236,8 @@ struct Progress {
     runaways: AtomicU64,
     warned: AtomicBool,
     pass: std::sync::atomic::AtomicU32,
+    /// The counts of the last progress line written (no line repeats them).
+    reported: Mutex<(u64, [u64; SLOTS])>,
 }
 
 impl Progress {
@@ -245,6 +247,17 @@ impl Progress {
             self.emitted.load(Ordering::Relaxed),
             std::array::from_fn(|k| self.stored[k].load(Ordering::Relaxed)),
         )
+    }
+
+    /// Writes the progress line unless its counts are those of the last one written
+    /// (nothing new while the maps are sorted and written, or at the end).
+    fn report(&self, start: Instant, log: &(dyn Fn(&str) + Sync)) {
+        let now = self.counts();
+        let mut last = self.reported.lock().unwrap_or_else(|e| e.into_inner());
+        if *last != now {
+            *last = now;
+            log(&self.line(start));
+        }
     }
 
     fn line(&self, start: Instant) -> String {
@@ -314,6 +327,7 @@ pub fn run(
         runaways: AtomicU64::new(0),
         warned: AtomicBool::new(false),
         pass: Default::default(),
+        reported: Mutex::new((0, [0; SLOTS])),
     };
     let ctx = Ctx {
         tracer: &tracer,
@@ -344,7 +358,6 @@ fn reporter(
     let interval = params.report_interval;
     let mut next = interval;
     let mut ticks = 0u64;
-    let mut last = (0, [0; SLOTS]);
     while !done.load(Ordering::Relaxed) {
         std::thread::sleep(Duration::from_millis(50));
         ticks += 1;
@@ -352,12 +365,7 @@ fn reporter(
             (hook.0)(&progress.snapshot(start));
         }
         if interval > 0.0 && start.elapsed().as_secs_f64() >= next {
-            // Nothing new while the maps are sorted and written: no repeated lines.
-            let now = progress.counts();
-            if now != last {
-                log(&progress.line(start));
-                last = now;
-            }
+            progress.report(start, log);
             next += interval;
         }
     }
@@ -529,7 +537,7 @@ fn distribute(
         return Err(DistribError::Interrupted);
     }
     if params.report_interval > 0.0 {
-        (ctx.log)(&ctx.progress.line(start));
+        ctx.progress.report(start, ctx.log);
     }
     // Precomputed maps report the precomputed count.
     for o in &mut outcomes {
@@ -677,8 +685,9 @@ fn store_pass(
     let total = pending.iter().map(|&s| emit[s as usize]).max().unwrap_or(0);
     ctx.progress.planned.store(total, Ordering::Relaxed);
     ctx.progress.emitted.store(0, Ordering::Relaxed);
-    for s in &ctx.progress.stored {
-        s.store(0, Ordering::Relaxed);
+    // Maps finished in earlier passes keep their counts in the reports.
+    for &s in pending {
+        ctx.progress.stored[s as usize].store(0, Ordering::Relaxed);
     }
     let scale: [f64; SLOTS] = std::array::from_fn(|s| 1.0 / emit[s].max(1) as f64);
     let chunks = total.div_ceil(CHUNK_PATHS);
