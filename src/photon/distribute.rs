@@ -239,9 +239,30 @@ struct Progress {
     runaways: AtomicU64,
     warned: AtomicBool,
     pass: std::sync::atomic::AtomicU32,
+    /// The counts of the last progress line written (no line repeats them).
+    reported: Mutex<(u64, [u64; SLOTS])>,
 }
 
 impl Progress {
+    /// Paths emitted in this pass and photons stored per slot.
+    fn counts(&self) -> (u64, [u64; SLOTS]) {
+        (
+            self.emitted.load(Ordering::Relaxed),
+            std::array::from_fn(|k| self.stored[k].load(Ordering::Relaxed)),
+        )
+    }
+
+    /// Writes the progress line unless its counts are those of the last one written
+    /// (nothing new while the maps are sorted and written, or at the end).
+    fn report(&self, start: Instant, log: &(dyn Fn(&str) + Sync)) {
+        let now = self.counts();
+        let mut last = self.reported.lock().unwrap_or_else(|e| e.into_inner());
+        if *last != now {
+            *last = now;
+            log(&self.line(start));
+        }
+    }
+
     fn line(&self, start: Instant) -> String {
         let e = self.emitted.load(Ordering::Relaxed);
         let p = self.planned.load(Ordering::Relaxed).max(1);
@@ -310,6 +331,7 @@ pub fn run(
         runaways: AtomicU64::new(0),
         warned: AtomicBool::new(false),
         pass: Default::default(),
+        reported: Mutex::new((0, [0; SLOTS])),
     };
     let ctx = Ctx {
         tracer: &tracer,
@@ -347,7 +369,7 @@ fn reporter(
             (hook.0)(&progress.snapshot(start));
         }
         if interval > 0.0 && start.elapsed().as_secs_f64() >= next {
-            log(&progress.line(start));
+            progress.report(start, log);
             next += interval;
         }
     }
@@ -500,7 +522,10 @@ fn distribute(
             outcomes.push(MapOutcome {
                 kind: r.kind,
                 path: r.path.clone(),
-                target: r.target,
+                // A precomputed map keeps -apP of its global photons (man page, -app).
+                target: r.precompute.as_ref().map_or(r.target, |p| {
+                    ((r.target as f64 * p.fraction.clamp(0.0, 1.0)).round() as u64).max(1)
+                }),
                 stored: count,
                 emitted: emit[s as usize],
                 passes: pass,
@@ -516,7 +541,7 @@ fn distribute(
         return Err(DistribError::Interrupted);
     }
     if params.report_interval > 0.0 {
-        (ctx.log)(&ctx.progress.line(start));
+        ctx.progress.report(start, ctx.log);
     }
     // Precomputed maps report the precomputed count.
     for o in &mut outcomes {
@@ -664,8 +689,9 @@ fn store_pass(
     let total = pending.iter().map(|&s| emit[s as usize]).max().unwrap_or(0);
     ctx.progress.planned.store(total, Ordering::Relaxed);
     ctx.progress.emitted.store(0, Ordering::Relaxed);
-    for s in &ctx.progress.stored {
-        s.store(0, Ordering::Relaxed);
+    // Maps finished in earlier passes keep their counts in the reports.
+    for &s in pending {
+        ctx.progress.stored[s as usize].store(0, Ordering::Relaxed);
     }
     let scale: [f64; SLOTS] = std::array::from_fn(|s| 1.0 / emit[s].max(1) as f64);
     let chunks = total.div_ceil(CHUNK_PATHS);
