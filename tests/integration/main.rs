@@ -1,8 +1,6 @@
 //! Integration tests: the command-line programs run on small scenes, as a user would.
 //! (Registered as a test of the `radphoton-tools` package so the binaries are at hand.)
 
-mod bias;
-mod caustic_analytic;
 mod common;
 mod bias;
 mod caustic_analytic;
