@@ -14,6 +14,7 @@ use crate::scene::{Modifier, ObjIndex, PrimType, Primitive, TypeClass};
 
 use super::error::ModifierError;
 use super::picture::PictData;
+use super::text::{Font, TextBlock};
 use super::{Entry, Kind, Node, NodeKind, OutputFunc, Source};
 
 /// Where auxiliary files are found.
@@ -39,6 +40,11 @@ enum Spec {
         coords: [String; 2],
         funcs: Vec<String>,
     },
+    Text {
+        block: Arc<TextBlock>,
+        fore: [f64; 3],
+        back: [f64; 3],
+    },
 }
 
 struct Pending {
@@ -60,6 +66,7 @@ struct Loader<'o> {
     cal: HashMap<PathBuf, ContextId>,
     data: HashMap<String, Arc<DataFile>>,
     picts: HashMap<String, Arc<PictData>>,
+    fonts: HashMap<String, Arc<Font>>,
 }
 
 pub(super) struct Compiled {
@@ -157,6 +164,36 @@ impl Loader<'_> {
         let p = Arc::new(PictData::from_picture(&pic));
         self.picts.insert(name.to_string(), p.clone());
         Ok(p)
+    }
+
+    /// A font file, loaded once; messages for a missing file start "cannot find".
+    fn font(&mut self, name: &str) -> Result<Arc<Font>, String> {
+        if let Some(f) = self.fonts.get(name) {
+            return Ok(f.clone());
+        }
+        let path = find(self.opts, name).ok_or_else(|| {
+            format!("cannot find font file \"{name}\" (RADIANCE's fonts are in its lib/: put it on RAYPATH)")
+        })?;
+        let text = std::fs::read(&path)
+            .map_err(|e| format!("cannot read font file \"{}\": {e}", path.display()))?;
+        let font = Font::parse(&String::from_utf8_lossy(&text), &path.display().to_string())?;
+        let font = Arc::new(font);
+        self.fonts.insert(name.to_string(), font.clone());
+        Ok(font)
+    }
+
+    /// The lines of a text pattern's text file (RAYPATH search), as bytes.
+    fn text_lines(&self, name: &str) -> Result<Vec<Vec<u8>>, String> {
+        let path = find(self.opts, name)
+            .ok_or_else(|| format!("cannot find text file \"{name}\""))?;
+        let bytes = std::fs::read(&path)
+            .map_err(|e| format!("cannot read text file \"{}\": {e}", path.display()))?;
+        let mut lines: Vec<Vec<u8>> = bytes.split(|&b| b == b'\n').map(<[u8]>::to_vec).collect();
+        // A final newline ends the last line rather than starting an empty one.
+        if bytes.last() == Some(&b'\n') {
+            lines.pop();
+        }
+        Ok(lines)
     }
 
     /// Reads one pattern, texture or mixture primitive's arguments and loads its files.
@@ -353,9 +390,75 @@ impl Loader<'_> {
                 (kind, pfile + 1, spec, xf_from(pfile + 4, false)?)
             }
             T::ColorText | T::BrightText | T::MixText => {
-                return Err(unsupported(
-                    "text patterns are not yet supported (RADIANCE font files are not read)",
-                ))
+                // Positions of the font and the text (file or first word), and of the
+                // optional spacing among the reals.
+                let (font_at, text_at, spacing_at) = match prim.kind {
+                    T::MixText => (2, 3, 9),
+                    T::BrightText => (0, 1, 11),
+                    _ => (0, 1, 15),
+                };
+                let r = &prim.args.reals;
+                if s.len() < text_at + 1 || r.len() < spacing_at {
+                    return Err(bad(format!(
+                        "bad # arguments: {} string and {} real arguments given, expected at \
+                         least {} and {spacing_at}",
+                        s.len(),
+                        r.len(),
+                        text_at + 1
+                    )));
+                }
+                let text_err = |message: String| ModifierError::Text {
+                    at: at.clone(),
+                    what: what.clone(),
+                    message,
+                };
+                let kind = if prim.kind == T::MixText {
+                    Kind::Mix {
+                        fore: mixer(&s[0])?,
+                        back: mixer(&s[1])?,
+                    }
+                } else if prim.kind == T::BrightText {
+                    Kind::Bright
+                } else {
+                    Kind::Color
+                };
+                let font = self.font(&s[font_at]).map_err(text_err)?;
+                let lines = if s.len() - text_at > 1 {
+                    // The words after the text file's place make one line.
+                    vec![s[text_at + 1..].join(" ").into_bytes()]
+                } else {
+                    self.text_lines(&s[text_at]).map_err(text_err)?
+                };
+                let v3 = |i: usize| glam::DVec3::new(r[i], r[i + 1], r[i + 2]);
+                let block = TextBlock::new(
+                    font,
+                    lines,
+                    v3(0),
+                    v3(3),
+                    v3(6),
+                    r.get(spacing_at).copied(),
+                )
+                .map_err(bad)?;
+                let (fore, back) = match prim.kind {
+                    T::BrightText => ([r[9]; 3], [r[10]; 3]),
+                    T::ColorText => ([r[9], r[10], r[11]], [r[12], r[13], r[14]]),
+                    _ => ([1.0; 3], [0.0; 3]),
+                };
+                return Ok(Pending {
+                    slot,
+                    index,
+                    at,
+                    what,
+                    kind,
+                    ctx: ContextId::GLOBAL,
+                    spec: Spec::Text {
+                        block: Arc::new(block),
+                        fore,
+                        back,
+                    },
+                    xf: FuncTransform::IDENTITY,
+                    args: r.clone(),
+                });
             }
             T::Spectrum | T::SpecFile | T::SpecFunc | T::SpecData | T::SpecPict => {
                 return Err(unsupported(
@@ -436,6 +539,11 @@ fn finish(prog: &FuncProgram, p: Pending) -> Result<Entry, ModifierError> {
                 funcs: outputs(funcs, all)?,
             }
         }
+        Spec::Text { block, fore, back } => Source::Text {
+            block: block.clone(),
+            fore: *fore,
+            back: *back,
+        },
     };
     Ok(Entry {
         kind: p.kind,
@@ -446,15 +554,17 @@ fn finish(prog: &FuncProgram, p: Pending) -> Result<Entry, ModifierError> {
     })
 }
 
-/// An unsupported `mixtext` shows its background everywhere (where there is no text),
-/// rather than nothing.
+/// A `mixtext` whose font or text file is missing shows its background everywhere
+/// (where there is no text), rather than nothing.
 fn text_background(
     prims: &[Primitive],
     prim: &Primitive,
     i: ObjIndex,
     e: &ModifierError,
 ) -> NodeKind {
-    if prim.kind != PrimType::MixText || !matches!(e, ModifierError::Unsupported { .. }) {
+    if prim.kind != PrimType::MixText
+        || !(matches!(e, ModifierError::Unsupported { .. }) || missing_file(e))
+    {
         return NodeKind::Ignored;
     }
     match prim.args.strings.get(1).map(String::as_str) {
@@ -511,6 +621,7 @@ fn missing_file(e: &ModifierError) -> bool {
             matches!(**cause, crate::func::LoadError::NotFound(_))
         }
         ModifierError::Picture { message, .. } => message.starts_with("not found"),
+        ModifierError::Text { message, .. } => message.starts_with("cannot find"),
         ModifierError::Data { cause, .. } => {
             let m = cause.to_string();
             m.contains("not found") || m.contains("No such file") || m.contains("cannot find")
@@ -530,6 +641,7 @@ pub(super) fn compile(
         cal: HashMap::new(),
         data: HashMap::new(),
         picts: HashMap::new(),
+        fonts: HashMap::new(),
     };
     let all: Vec<&[Primitive]> = scenes.iter().chain(meshes.iter()).copied().collect();
     let mut tables: Vec<HashMap<ObjIndex, Node>> = vec![HashMap::new(); all.len()];

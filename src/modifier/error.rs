@@ -43,6 +43,13 @@ pub enum ModifierError {
         what: String,
         name: String,
     },
+    /// A text pattern's font or text file did not load, or its vectors are degenerate.
+    #[error("{at}: {what}: {message}")]
+    Text {
+        at: String,
+        what: String,
+        message: String,
+    },
     /// A type we do not evaluate yet (text patterns without fonts, spectral patterns).
     #[error("{at}: {what}: {message}")]
     Unsupported {

@@ -26,13 +26,17 @@
 //! * Light sources: a `brightfunc` modifying `glow`/`light` (gensky's `skyfunc`) evaluates
 //!   like any pattern; pass the ray direction in [`RayVars`].
 //!
+//! * Text patterns (`colortext`, `brighttext`, `mixtext`, [`text`]) read RADIANCE font
+//!   files from RAYPATH; a missing font or text file is a warning (a `mixtext` then shows
+//!   its background).
+//!
 //! Not supported (a warning at compile time, and the material is used without them):
-//! `colortext`, `brighttext`, `mixtext` (no font files; a `mixtext` shows its background)
-//! and the spectral patterns.
+//! the spectral patterns.
 
 mod compile;
 mod error;
 mod picture;
+mod text;
 
 #[cfg(test)]
 mod tests;
@@ -164,6 +168,12 @@ pub(crate) enum Source {
         pict: Arc<PictData>,
         coords: [Handle; 2],
         funcs: Vec<OutputFunc>,
+    },
+    /// A text block: `fore` inside a glyph, `back` elsewhere (a mixture's 1 and 0).
+    Text {
+        block: Arc<text::TextBlock>,
+        fore: [f64; 3],
+        back: [f64; 3],
     },
 }
 
@@ -602,6 +612,11 @@ fn eval_values(ev: &mut Evaluator, entry: &Entry, env: &RayEnv) -> Result<[f64; 
             let v = ev.value(&coords[1], env)?;
             let col = pict.value(u, v);
             outputs(ev, funcs, &col, &mut out)?;
+        }
+        Source::Text { block, fore, back } => {
+            // Text has no transform of its own: the instance's object coordinates.
+            let p = env.xf.to_local.transform_point3(env.ray.point);
+            out = if block.contains(p) { *fore } else { *back };
         }
     }
     Ok(out)

@@ -625,7 +625,8 @@ fn peer_pattern_and_mixture_scenes_compile() {
     let copts = CompileOptions {
         search_path: vec![peer.clone()],
     };
-    // patterns.mat: two function patterns; the four text patterns are not supported.
+    // patterns.mat: two function patterns; the four text patterns need helvet.fnt, which
+    // the peer copy lacks.
     let files: Vec<PathBuf> = ["basic.mat", "patterns.mat", "disks.rad"]
         .iter()
         .map(|f| peer.join(f))
@@ -634,7 +635,10 @@ fn peer_pattern_and_mixture_scenes_compile() {
     let table = ModifierTable::compile(&[&scene.prims], &[], &copts).unwrap();
     assert_eq!(table.len(), 2, "{:?}", table.warnings());
     assert_eq!(table.warnings().len(), 4, "{:?}", table.warnings());
-    assert!(table.warnings().iter().all(|w| w.contains("text patterns")));
+    assert!(table
+        .warnings()
+        .iter()
+        .all(|w| w.contains("cannot find font file \"helvet.fnt\"")));
     let mut ev = table.evaluator();
     let p = point(-3.0, 1.0, 0.5);
     for m in ["mat7", "mat8", "mat9", "mat2"] {
@@ -789,7 +793,7 @@ fn peer_scenes_with_patterns_compile_and_evaluate() {
 }
 
 #[test]
-fn unsupported_mixtext_shows_its_background() {
+fn mixtext_without_its_font_shows_its_background() {
     let text = "
 void plastic ink
 0
@@ -810,7 +814,7 @@ label polygon p
 ";
     let (scene, table, _d) = setup(text, &[]);
     assert_eq!(table.warnings().len(), 1);
-    assert!(table.warnings()[0].contains("not yet supported"));
+    assert!(table.warnings()[0].contains("cannot find font file"));
     let mut ev = table.evaluator();
     let b = table.resolve(at(&scene, "label"), &point(0.5, 0.5, 0.0), None, &mut ev);
     assert_eq!((b[0].material, b[0].weight), (mat(&scene, "paper"), 1.0));

@@ -21,3 +21,4 @@ mod rpict;
 mod rtrace;
 mod scene_errors;
 mod storage_tools;
+mod text_patterns;
