@@ -736,15 +736,15 @@ fn peer_scenes_with_patterns_compile_and_evaluate() {
     let copts = CompileOptions {
         search_path: vec![peer.clone()],
     };
-    // Scenes needing files from RADIANCE's own library (illum.cal, source.cal) or
+    // Scenes needing files from RADIANCE's own library that we do not ship, or
     // pictures not in the suite must fail naming what is missing.
     for (name, missing) in [
         ("ballcompare.rad", None),
         ("gymbal2.rad", None),
         ("ringlight.rad", None),
         ("torus.rad", None),
-        ("glass_ill.rad", Some("illum.cal")),
-        // radphoton ships its own lib/source.cal.
+        // radphoton ships its own lib/illum.cal and lib/source.cal.
+        ("glass_ill.rad", None),
         ("rect_fixture.rad", None),
         ("vase.rad", Some("vase.hdr")),
     ] {
