@@ -5,6 +5,7 @@ mod bias;
 mod common;
 mod gather;
 mod gendaylit;
+mod genrev;
 mod illum_cal;
 mod media;
 mod mesh_tools;
