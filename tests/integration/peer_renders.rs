@@ -12,12 +12,15 @@
 //! * Unpatterned surfaces (floor, the plain disk): 8%. Our region means agree within 4.5%
 //!   (measured); the rest covers the Monte Carlo noise of `-ad 64` over the region and
 //!   RADIANCE's irradiance-cache interpolation.
-//! * Noise-patterned disks: 35%. RADIANCE 5.4 (which made the references) evaluates
-//!   `noise3`/`fnoise3` with Perlin's improved noise, ours with the original one, so the
-//!   pattern differs point by point and a disk's mean by up to 30% (measured 29%). Without
-//!   its pattern a disk is 50-100% too bright (the patterns halve or scale colours by
-//!   0.65 on average), which this still catches.
-//! * Disks with text patterns (not supported: no font files) are not compared.
+//! * Noise-patterned disks: 15%. Our `noise3`/`fnoise3` are RADIANCE 5.4's (Perlin's
+//!   improved noise, the 1/2000 fractal), and at 256 pixels the disks agree within 0.5%
+//!   (docs/peer-renders.md); here a disk is about 6x6 pixels, each sampling the pattern at
+//!   one point while a reference pixel averages 256 points, so the region mean of a
+//!   pattern varying over 0.2 units carries sampling error (measured up to 9%). With the
+//!   1985 noise two disks were off by 27-33%; without its pattern a disk is 50-100% too
+//!   bright.
+//! * Disks with text patterns are not compared: they need RADIANCE's `helvet.fnt`, which
+//!   is not part of the peer suite (nor of radphoton).
 
 use crate::common::{peer_dir, run_tool};
 use radphoton::picture::Picture;
@@ -126,11 +129,11 @@ fn patterns_plan_view_matches_radiance_by_region() {
         &ours,
         &reference,
         &[
-            ("mat2 fnoise3 brightfunc", at(1), at(0), disk, 0.35),
+            ("mat2 fnoise3 brightfunc", at(1), at(0), disk, 0.15),
             ("mat3 plain", at(2), at(0), disk, 0.08),
-            ("mat7 noise colorfunc", at(0), at(2), disk, 0.35),
-            ("mat8 fnoise3 on yellow", at(1), at(2), disk, 0.35),
-            ("mat9 noise colorfunc on yellow", at(2), at(2), disk, 0.35),
+            ("mat7 noise colorfunc", at(0), at(2), disk, 0.15),
+            ("mat8 fnoise3 on yellow", at(1), at(2), disk, 0.15),
+            ("mat9 noise colorfunc on yellow", at(2), at(2), disk, 0.15),
             ("floor left", 6.0 / 128.0, 0.5, 4.0 / 128.0, 0.08),
             (
                 "floor between",
