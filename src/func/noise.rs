@@ -29,11 +29,24 @@ const PERMUTATION: [u8; 256] = [
 
 /// `[noise3x, noise3y, noise3z, noise3]` at a point.
 pub fn noise3(p: [f64; 3]) -> [f64; 4] {
-    let f = perlin(p);
+    let cells = p.map(cell);
+    let corners = Corners::of([cells[0].0, cells[1].0, cells[2].0]);
+    let offsets = [cells[0].1, cells[1].1, cells[2].1];
+    let f = corners.blend(offsets);
     let partial = |axis: usize| {
-        let mut q = p;
-        q[axis] -= EPSILON;
-        (f - perlin(q)) / EPSILON
+        let (index, offset) = cell(p[axis] - EPSILON);
+        let back = if index == cells[axis].0 {
+            // The step back stays in the cell (nearly always): the corners' hashes are
+            // shared, and the arithmetic is the same as a fresh evaluation's.
+            let mut o = offsets;
+            o[axis] = offset;
+            corners.blend(o)
+        } else {
+            let mut q = p;
+            q[axis] -= EPSILON;
+            perlin(q)
+        };
+        (f - back) / EPSILON
     };
     [partial(0), partial(1), partial(2), f]
 }
@@ -41,42 +54,64 @@ pub fn noise3(p: [f64; 3]) -> [f64; 4] {
 /// Perlin's improved noise: gradients from a 12-direction set at the lattice corners,
 /// blended with the quintic fade curve. Zero at every lattice point.
 fn perlin(p: [f64; 3]) -> f64 {
-    let (ix, x) = cell(p[0]);
-    let (iy, y) = cell(p[1]);
-    let (iz, z) = cell(p[2]);
-    let (u, v, w) = (fade(x), fade(y), fade(z));
-    let a = hash(ix) + iy;
-    let aa = hash(a) + iz;
-    let ab = hash(a + 1) + iz;
-    let b = hash(ix + 1) + iy;
-    let ba = hash(b) + iz;
-    let bb = hash(b + 1) + iz;
-    // The nesting order (x, then y, then z) fixes the rounding, as in RADIANCE.
-    lerp(
-        w,
+    let cells = p.map(cell);
+    Corners::of([cells[0].0, cells[1].0, cells[2].0]).blend([cells[0].1, cells[1].1, cells[2].1])
+}
+
+/// The gradient hashes of a lattice cell's eight corners, indexed x + 2y + 4z.
+struct Corners([usize; 8]);
+
+impl Corners {
+    fn of([ix, iy, iz]: [usize; 3]) -> Corners {
+        let a = hash(ix) + iy;
+        let aa = hash(a) + iz;
+        let ab = hash(a + 1) + iz;
+        let b = hash(ix + 1) + iy;
+        let ba = hash(b) + iz;
+        let bb = hash(b + 1) + iz;
+        Corners([
+            hash(aa),
+            hash(ba),
+            hash(ab),
+            hash(bb),
+            hash(aa + 1),
+            hash(ba + 1),
+            hash(ab + 1),
+            hash(bb + 1),
+        ])
+    }
+
+    /// The noise at offsets (x, y, z) in the cell.
+    fn blend(&self, [x, y, z]: [f64; 3]) -> f64 {
+        let h = &self.0;
+        let (u, v, w) = (fade(x), fade(y), fade(z));
+        // The nesting order (x, then y, then z) fixes the rounding, as in RADIANCE.
         lerp(
-            v,
-            lerp(u, grad(hash(aa), x, y, z), grad(hash(ba), x - 1.0, y, z)),
+            w,
             lerp(
-                u,
-                grad(hash(ab), x, y - 1.0, z),
-                grad(hash(bb), x - 1.0, y - 1.0, z),
-            ),
-        ),
-        lerp(
-            v,
-            lerp(
-                u,
-                grad(hash(aa + 1), x, y, z - 1.0),
-                grad(hash(ba + 1), x - 1.0, y, z - 1.0),
+                v,
+                lerp(u, grad(h[0], x, y, z), grad(h[1], x - 1.0, y, z)),
+                lerp(
+                    u,
+                    grad(h[2], x, y - 1.0, z),
+                    grad(h[3], x - 1.0, y - 1.0, z),
+                ),
             ),
             lerp(
-                u,
-                grad(hash(ab + 1), x, y - 1.0, z - 1.0),
-                grad(hash(bb + 1), x - 1.0, y - 1.0, z - 1.0),
+                v,
+                lerp(
+                    u,
+                    grad(h[4], x, y, z - 1.0),
+                    grad(h[5], x - 1.0, y, z - 1.0),
+                ),
+                lerp(
+                    u,
+                    grad(h[6], x, y - 1.0, z - 1.0),
+                    grad(h[7], x - 1.0, y - 1.0, z - 1.0),
+                ),
             ),
-        ),
-    )
+        )
+    }
 }
 
 /// The lattice cell of one coordinate (its index modulo 256) and the offset in it.
@@ -300,6 +335,25 @@ mod tests {
         // Gradient noise vanishes at lattice points, negative ones included.
         for p in [[0.0, 0.0, 0.0], [3.0, -2.0, 7.0], [-1.0, -256.0, 511.0]] {
             assert_eq!(noise3(p)[3], 0.0, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn partials_equal_fresh_backward_differences() {
+        // The shared-corner shortcut must give exactly what evaluating the noise afresh
+        // at the stepped-back point gives, also where the step leaves the cell.
+        for p in [
+            [0.3, 1.7, -2.2],
+            [3.0002, -0.0001, 7.00049],
+            [-1.0, 256.0, 0.0],
+        ] {
+            let n = noise3(p);
+            for axis in 0..3 {
+                let mut q = p;
+                q[axis] -= EPSILON;
+                assert_eq!(n[axis], (perlin(p) - perlin(q)) / EPSILON, "{p:?} {axis}");
+            }
+            assert_eq!(n[3], perlin(p));
         }
     }
 
