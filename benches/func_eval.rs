@@ -20,7 +20,10 @@ fn bench(c: &mut Criterion) {
     let prog = b.build().unwrap();
     let handles: Vec<(&str, Handle)> = [
         ("fnoise3 expression", "1 - .35*(1+fnoise3(3*Px,3*Py,3*Pz))"),
-        ("noise3 gradient", "noise3x(Px,Py,Pz) + noise3y(Px,Py,Pz) + noise3z(Px,Py,Pz)"),
+        (
+            "noise3 gradient",
+            "noise3x(Px,Py,Pz) + noise3y(Px,Py,Pz) + noise3z(Px,Py,Pz)",
+        ),
         ("stripe", "stripe"),
         ("marble", "marble"),
     ]

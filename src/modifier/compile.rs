@@ -184,8 +184,8 @@ impl Loader<'_> {
 
     /// The lines of a text pattern's text file (RAYPATH search), as bytes.
     fn text_lines(&self, name: &str) -> Result<Vec<Vec<u8>>, String> {
-        let path = find(self.opts, name)
-            .ok_or_else(|| format!("cannot find text file \"{name}\""))?;
+        let path =
+            find(self.opts, name).ok_or_else(|| format!("cannot find text file \"{name}\""))?;
         let bytes = std::fs::read(&path)
             .map_err(|e| format!("cannot read text file \"{}\": {e}", path.display()))?;
         let mut lines: Vec<Vec<u8>> = bytes.split(|&b| b == b'\n').map(<[u8]>::to_vec).collect();
@@ -430,15 +430,9 @@ impl Loader<'_> {
                     self.text_lines(&s[text_at]).map_err(text_err)?
                 };
                 let v3 = |i: usize| glam::DVec3::new(r[i], r[i + 1], r[i + 2]);
-                let block = TextBlock::new(
-                    font,
-                    lines,
-                    v3(0),
-                    v3(3),
-                    v3(6),
-                    r.get(spacing_at).copied(),
-                )
-                .map_err(bad)?;
+                let block =
+                    TextBlock::new(font, lines, v3(0), v3(3), v3(6), r.get(spacing_at).copied())
+                        .map_err(bad)?;
                 let (fore, back) = match prim.kind {
                     T::BrightText => ([r[9]; 3], [r[10]; 3]),
                     T::ColorText => ([r[9], r[10], r[11]], [r[12], r[13], r[14]]),
