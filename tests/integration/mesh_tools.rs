@@ -442,9 +442,9 @@ fn xform_combined_scene_matches_radiance() {
     let ours = stdout_of(&out);
     let reference = std::fs::read_to_string(peer.join("ref/combined.rad")).unwrap();
     let (a, b) = (words_by_line(&reference), words_by_line(&ours));
-    // The scene also runs genrev and pkgBSDF, which are not ours (yet): with both of them
-    // installed the whole file must match line for line. Our genprism sits beside xform.
-    let others = ["genrev", "pkgBSDF"];
+    // The scene also runs pkgBSDF, which is not ours (yet): with it installed the whole
+    // file must match line for line. Our genprism and genrev sit beside xform.
+    let others = ["pkgBSDF"];
     if others.iter().all(|p| on_path(p)) {
         assert_eq!(a.len(), b.len(), "line counts");
         for (k, (x, y)) in a.iter().zip(&b).enumerate() {
@@ -453,7 +453,7 @@ fn xform_combined_scene_matches_radiance() {
         return;
     }
     // Otherwise every primitive we write must match RADIANCE's of the same name (k-th of
-    // that name to k-th), and only the missing generators' output may be absent: 136 of 1656.
+    // that name to k-th), and only the missing generator's output may be absent: 72 of 1656.
     let (pa, pb) = (primitives(&a), primitives(&b));
     let mut by_name: std::collections::HashMap<&str, Vec<&[Vec<String>]>> = Default::default();
     for p in &pa {
@@ -475,6 +475,6 @@ fn xform_combined_scene_matches_radiance() {
     }
     assert_eq!(pa.len(), 1656);
     if others.iter().all(|p| !on_path(p)) {
-        assert_eq!(pb.len(), 1520);
+        assert_eq!(pb.len(), 1584);
     }
 }
