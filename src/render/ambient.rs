@@ -17,14 +17,24 @@
 //! is loaded (the global map holds no caustic photons when a caustic map was built
 //! beside it). Photon irradiance is divided by pi: this returns radiance.
 //!
-//! Ambient super-sampling (`-as`) is in `supersample.rs`.
+//! With `-aa` > 0 (`super::irrcache`), the value at an ambient depth below `-ab` comes
+//! from the irradiance cache: interpolated from valid records, or computed by the same
+//! stratified sampling and stored (RADIANCE's `multambient`). As in RADIANCE, a cached
+//! value's sample rays carry the weight of the ray times the assumed average reflectance
+//! (not divided by the sample count, since the value serves many rays), the record's
+//! weight halves per ambient level, and at least 4 x 13 divisions are taken. In photon
+//! mapping mode only the final gather at depth 0 is cached; the global lookups beyond it
+//! are not. Where no value can be computed (excluded, beyond `-ab`, every sample cut),
+//! `-av` stands in, averaged with the cached values by `-aw`.
 //!
-//! Not yet supported: the irradiance cache (`-aa -ar`) and the `-aw` running average (the
-//! `-av` value is used unweighted).
+//! Ambient super-sampling (`-as`) is in `supersample.rs`.
 
+use super::irrcache::{estimate, Hemisphere, IrradianceCache, Record, AVERAGE_REFLECTANCE};
+use super::supersample::Strata;
 use super::trace::{RayState, Tracer};
+use super::tracer::RayTracer;
 use crate::geom::Hit;
-use crate::material::{AmbientLobe, Rgb};
+use crate::material::{AmbientLobe, Rgb, FTINY};
 use crate::sampling::{stratified_cosine, SampleRng};
 use rand::Rng;
 use std::f64::consts::PI;
@@ -52,13 +62,14 @@ impl Tracer {
             if global && (st.ambient_depth > 0 || a.bounces < 0) {
                 return value + Rgb::from_slice(&maps.global_irradiance(pos, normal)) / PI;
             }
-            return value + self.sampled_ambient(hit, lobe, st, excluded, rng);
+            return value + self.diffuse_ambient(hit, lobe, st, excluded, rng);
         }
-        self.sampled_ambient(hit, lobe, st, excluded, rng)
+        self.diffuse_ambient(hit, lobe, st, excluded, rng)
     }
 
-    /// RADIANCE Classic's ambient value: the stratified hemisphere estimate.
-    fn sampled_ambient(
+    /// RADIANCE Classic's ambient value: cached when there is a cache, else the
+    /// stratified hemisphere estimate.
+    fn diffuse_ambient(
         &self,
         hit: &Hit,
         lobe: &AmbientLobe,
@@ -67,10 +78,90 @@ impl Tracer {
         rng: &mut SampleRng,
     ) -> Rgb {
         let a = &self.params().ambient;
-        let ambient_value = Rgb::from_slice(&a.value);
         if excluded || st.ambient_depth >= a.bounces || a.divisions <= 0 {
-            return ambient_value;
+            return self.ambient_fallback();
         }
+        let Some(cache) = self.irradiance_cache() else {
+            return self
+                .sampled_ambient(hit, lobe, st, rng)
+                .unwrap_or_else(|| self.ambient_fallback());
+        };
+        let jitter: f64 = rng.gen();
+        if let Some(v) = cache.lookup(hit.point, lobe.normal, st.ambient_depth, st.weight, jitter) {
+            return v;
+        }
+        self.new_record(cache, hit, lobe, st, rng)
+            .unwrap_or_else(|| self.ambient_fallback())
+    }
+
+    /// `-av`, averaged with the cached values by `-aw`.
+    fn ambient_fallback(&self) -> Rgb {
+        let a = &self.params().ambient;
+        let av = Rgb::from_slice(&a.value);
+        match self.irradiance_cache() {
+            Some(c) => c.average_value(av, a.value_weight),
+            None => av,
+        }
+    }
+
+    /// Computes a new cached value at the hit (RADIANCE's `makeambient`), stores its
+    /// record and returns the value; `None` when every sample was cut.
+    fn new_record(
+        &self,
+        cache: &IrradianceCache,
+        hit: &Hit,
+        lobe: &AmbientLobe,
+        st: &RayState,
+        rng: &mut SampleRng,
+    ) -> Option<Rgb> {
+        let a = &self.params().ambient;
+        let mut record_weight = AVERAGE_REFLECTANCE.powi(st.ambient_depth);
+        if st.weight < 0.1 * record_weight {
+            record_weight = 1.25 * st.weight;
+        }
+        let nt = (((a.divisions as f64 * record_weight / PI).sqrt() + 0.5) as usize)
+            .max(MIN_CACHED_THETA_STRATA);
+        let np = ((PI * nt as f64 + 0.5) as usize).max(1);
+        let child_weight = st.weight * AVERAGE_REFLECTANCE;
+        let (mut strata, distances) =
+            self.hemisphere_pass(hit, lobe, st, nt, np, child_weight, rng)?;
+        let extra = (a.super_samples.max(0) as f64 * record_weight + rng.gen::<f64>()) as usize;
+        self.ambient_super_sample(hit, lobe, st, &mut strata, extra, rng);
+        let e = estimate(&Hemisphere {
+            normal: lobe.normal,
+            nt,
+            np,
+            values: &strata.values,
+            distances: &distances,
+        });
+        let (radius, pos_gradient) =
+            cache
+                .settings()
+                .radius(e.harmonic_distance, e.pos_gradient, record_weight);
+        if radius > FTINY && e.mean.to_array().iter().all(|v| v.is_finite()) {
+            cache.insert(Record {
+                position: hit.point,
+                normal: lobe.normal,
+                value: e.mean,
+                radius,
+                pos_gradient,
+                dir_gradient: e.dir_gradient,
+                level: st.ambient_depth,
+                weight: record_weight,
+            });
+        }
+        Some(e.mean)
+    }
+
+    /// The Monte Carlo estimate (`-aa 0`); `None` when every sample was cut.
+    fn sampled_ambient(
+        &self,
+        hit: &Hit,
+        lobe: &AmbientLobe,
+        st: &RayState,
+        rng: &mut SampleRng,
+    ) -> Option<Rgb> {
+        let a = &self.params().ambient;
         // RADIANCE's division count: sqrt(ad * w / pi) rows of sin^2(theta) by pi times as
         // many columns, w the weight of the ray being shaded (1 for a primary ray), limited
         // so that the sample rays keep a weight above -lw.
@@ -84,14 +175,40 @@ impl Tracer {
         let np = ((PI * nt as f64 + 0.5) as usize).max(1);
         // Each sample ray carries its share of the lobe's coefficient.
         let child_weight = st.weight * coef / (nt * np) as f64;
-        let mut sum = Rgb::BLACK;
+        let (mut strata, _) = self.hemisphere_pass(hit, lobe, st, nt, np, child_weight, rng)?;
+        let mut sum = strata.values.iter().fold(Rgb::BLACK, |s, v| s + *v);
+        // -as: extra samples where the divisions differ most (supersample.rs), scaled by
+        // the ray's weight as the divisions are.
+        let extra = (a.super_samples.max(0) as f64 * w + rng.gen::<f64>()) as usize;
+        if self.ambient_super_sample(hit, lobe, st, &mut strata, extra, rng) > 0 {
+            sum = strata.values.iter().fold(Rgb::BLACK, |s, v| s + *v);
+        }
+        Some(sum / (nt * np) as f64)
+    }
+
+    /// One stratified pass over `nt` x `np` divisions, each sample ray of weight
+    /// `child_weight`: the divisions' values and the distances their rays travelled
+    /// (infinite where cut or escaping); `None` when every sample was cut (RADIANCE then
+    /// falls back on `-av`).
+    #[allow(clippy::too_many_arguments)]
+    fn hemisphere_pass(
+        &self,
+        hit: &Hit,
+        lobe: &AmbientLobe,
+        st: &RayState,
+        nt: usize,
+        np: usize,
+        child_weight: f64,
+        rng: &mut SampleRng,
+    ) -> Option<(Strata, Vec<f64>)> {
         let mut taken = 0usize;
-        let mut strata = super::supersample::Strata {
+        let mut strata = Strata {
             nt,
             np,
             values: vec![Rgb::BLACK; nt * np],
             child_weight,
         };
+        let mut distances = vec![f64::INFINITY; nt * np];
         for i in 0..nt {
             for j in 0..np {
                 let Some(scale) = self.admit(st.level + 1, child_weight, rng) else {
@@ -108,22 +225,16 @@ impl Tracer {
                     clip: st.clip.clone(),
                     medium: st.medium.clone(),
                 };
-                let (v, _) = self.radiance(hit.spawn_ray(dir), &child, rng);
-                sum += v * scale;
+                let (v, length) = self.radiance(hit.spawn_ray(dir), &child, rng);
                 strata.values[i * np + j] = v * scale;
+                distances[i * np + j] = length;
                 taken += 1;
             }
         }
-        if taken == 0 {
-            // Every sample fell below the weight limit: RADIANCE falls back on -av.
-            return ambient_value;
-        }
-        // -as: extra samples where the divisions differ most (supersample.rs), scaled by
-        // the ray's weight as the divisions are.
-        let extra = (a.super_samples.max(0) as f64 * w + rng.gen::<f64>()) as usize;
-        if self.ambient_super_sample(hit, lobe, st, &mut strata, extra, rng) > 0 {
-            sum = strata.values.iter().fold(Rgb::BLACK, |s, v| s + *v);
-        }
-        sum / (nt * np) as f64
+        (taken > 0).then_some((strata, distances))
     }
 }
+
+/// Fewest theta strata of a cached value (RADIANCE takes at least 7 x 7 divisions when
+/// caching: a record serves many rays, so it must not be one of a few samples).
+const MIN_CACHED_THETA_STRATA: usize = 4;

@@ -13,13 +13,15 @@
 //! * `patterned`: patterns, textures and mixtures applied at hits.
 //! * `supersample`: ambient super-sampling (`-as`).
 //! * `mirrored`: the mirrored/unmirrored split of `rtrace -o r x R X`.
+//! * [`irrcache`]: the irradiance cache (`-aa -ar -af -aw`) and the waves of work units
+//!   that keep it deterministic.
 //!
-//! Not yet supported by [`Tracer`]: virtual sources through prisms, the irradiance cache
-//! (`-aa -ar`) and the `-aw` average.
+//! Not yet supported by [`Tracer`]: virtual sources through prisms.
 
 mod ambient;
 pub mod analytic;
 mod direct;
+pub mod irrcache;
 pub mod medium;
 mod mirrored;
 pub mod params;

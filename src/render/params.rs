@@ -43,6 +43,8 @@ pub struct AmbientParams {
     /// `-ae`/`-ai` (and `-aE`/`-aI` files, already read): excluded or included modifiers.
     pub exclude: Vec<String>,
     pub include: Vec<String>,
+    /// `-af`: the irradiance cache file records are loaded from and saved to.
+    pub cache_file: Option<std::path::PathBuf>,
 }
 
 /// The global participating medium: `-me -ma -mg -ms`.
@@ -113,6 +115,7 @@ impl RenderParams {
                 value_weight: 0,
                 exclude: Vec::new(),
                 include: Vec::new(),
+                cache_file: None,
             },
             medium: MediumParams {
                 extinction: [0.0; 3],

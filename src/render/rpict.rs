@@ -12,17 +12,24 @@
 //! Every pixel's randomness (jitter, and the tracer's stream through
 //! [`TraceRequest::sample_index`]) is keyed by the pixel index, and which pixels are traced
 //! depends only on traced values, so the picture does not depend on the thread count.
+//! With an irradiance cache, each parallel step (a traced row's grid pixels, the gaps
+//! refined along it, the columns filled below it) runs as a wave of units of
+//! [`UNIT_PIXELS`] (see [`super::irrcache::run_units`]), so the cache, too, fills the
+//! same way on any thread count.
 
+use super::irrcache::run_units;
 use super::tracer::{RayTracer, TraceRequest};
 use crate::geom::Ray;
 use crate::material::Rgb;
 use crate::sampling::{stream, uniform};
 use crate::view::{pixel_position, Camera};
-use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Sample-stream domain of pixel jitter.
 const JITTER_DOMAIN: u64 = 0x6a69_7474;
+
+/// Pixels (or columns, or gaps) traced in order by one unit of a cache wave.
+pub const UNIT_PIXELS: usize = 4;
 
 /// How to sample the picture.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,6 +111,7 @@ pub fn render<E>(
     if xres == 0 || yres == 0 {
         return Ok(RenderStats::default());
     }
+    let cache = tracer.irradiance_cache();
     let step = opts.sample_spacing.max(1);
     let traced_rows = grid(yres, step);
     let mut previous: Option<(usize, Vec<Rgb>)> = None;
@@ -123,16 +131,14 @@ pub fn render<E>(
             // Fill the rows between two traced rows, column by column.
             let gap = row - top;
             if gap > 1 {
-                let columns: Vec<Vec<Rgb>> = (0..xres)
-                    .into_par_iter()
-                    .map(|x| {
-                        let mut col = vec![Rgb::BLACK; gap + 1];
-                        col[0] = above[x];
-                        col[gap] = line[x];
-                        sampler.fill(&mut col, 0, gap, |i| (x, top + i));
-                        col
-                    })
-                    .collect();
+                let xs: Vec<usize> = (0..xres).collect();
+                let columns: Vec<Vec<Rgb>> = run_units(cache, &xs, UNIT_PIXELS, usize::MAX, |&x| {
+                    let mut col = vec![Rgb::BLACK; gap + 1];
+                    col[0] = above[x];
+                    col[gap] = line[x];
+                    sampler.fill(&mut col, 0, gap, |i| (x, top + i));
+                    col
+                });
                 let mut between = vec![Rgb::BLACK; xres];
                 for i in 1..gap {
                     for (b, col) in between.iter_mut().zip(&columns) {
@@ -216,8 +222,10 @@ impl Sampler<'_> {
     /// One traced row: the grid columns traced, the gaps filled.
     fn row(&self, row: usize, step: usize) -> Vec<Rgb> {
         let xres = self.opts.xres;
+        let cache = self.tracer.irradiance_cache();
         let columns = grid(xres, step);
-        let samples: Vec<Rgb> = columns.par_iter().map(|&x| self.pixel(x, row)).collect();
+        let samples: Vec<Rgb> =
+            run_units(cache, &columns, UNIT_PIXELS, usize::MAX, |&x| self.pixel(x, row));
         let mut line = vec![Rgb::BLACK; xres];
         for (&x, &c) in columns.iter().zip(&samples) {
             line[x] = c;
@@ -225,15 +233,12 @@ impl Sampler<'_> {
         if step == 1 {
             return line;
         }
-        let filled: Vec<Vec<Rgb>> = columns
-            .par_windows(2)
-            .map(|w| {
-                let (a, b) = (w[0], w[1]);
-                let mut seg = line[a..=b].to_vec();
-                self.fill(&mut seg, 0, b - a, |i| (a + i, row));
-                seg
-            })
-            .collect();
+        let gaps: Vec<(usize, usize)> = columns.windows(2).map(|w| (w[0], w[1])).collect();
+        let filled: Vec<Vec<Rgb>> = run_units(cache, &gaps, UNIT_PIXELS, usize::MAX, |&(a, b)| {
+            let mut seg = line[a..=b].to_vec();
+            self.fill(&mut seg, 0, b - a, |i| (a + i, row));
+            seg
+        });
         for (w, seg) in columns.windows(2).zip(filled) {
             line[w[0]..=w[1]].copy_from_slice(&seg);
         }

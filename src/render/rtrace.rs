@@ -15,7 +15,7 @@ use crate::material::Rgb;
 use crate::picture::cfmt::format_e;
 use crate::picture::to_rgbe;
 use glam::DVec3;
-use rayon::prelude::*;
+use super::irrcache::run_units;
 use std::io::{self, BufRead, Write};
 
 /// RADIANCE's "infinite" distance, printed for rays that leave the scene (`FHUGE`).
@@ -23,6 +23,10 @@ pub const FHUGE: f64 = 1e10;
 
 /// Rays traced together before their results are written (unless a flush comes first).
 pub const DEFAULT_CHUNK: usize = 4096;
+
+/// Rays traced in order by one unit of an irradiance-cache wave, and units per wave.
+const UNIT_RAYS: usize = 4;
+const WAVE_UNITS: usize = 16;
 
 /// How far RADIANCE moves a sensor point (`-I`) along its normal before sampling.
 const SENSOR_OFFSET: f64 = 1.1e-4;
@@ -539,15 +543,15 @@ fn write_chunk(
     pending: &[Pending],
     output: &mut impl Write,
 ) -> Result<(), RtraceError> {
-    let records: Vec<Vec<u8>> = pending
-        .par_iter()
-        .map(|p| {
-            let record = compute(tracer, opts, p);
-            let mut buf = Vec::with_capacity(64);
-            format_record(&record, opts, &mut buf);
-            buf
-        })
-        .collect();
+    // With an irradiance cache: waves of units of rays, so the cache fills the same way
+    // on any thread count (see `irrcache::run_units`).
+    let cache = tracer.irradiance_cache();
+    let records: Vec<Vec<u8>> = run_units(cache, pending, UNIT_RAYS, WAVE_UNITS, |p| {
+        let record = compute(tracer, opts, p);
+        let mut buf = Vec::with_capacity(64);
+        format_record(&record, opts, &mut buf);
+        buf
+    });
     for r in &records {
         output.write_all(r).map_err(RtraceError::Write)?;
     }

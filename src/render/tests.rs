@@ -22,6 +22,8 @@ fn params() -> RenderParams {
     let mut p = RenderParams::rtrace_defaults();
     // Test every shadow ray: the estimate is then the plain sum over source samples.
     p.direct.threshold = 0.0;
+    // Monte Carlo ambient (-aa 0): the tolerances below are sampling statistics.
+    p.ambient.accuracy = 0.0;
     p
 }
 

@@ -86,6 +86,8 @@ pub struct Tracer {
     photon_maps: Option<Arc<crate::gather::PhotonMaps>>,
     /// Virtual sources through mirrors (`-dr`), built with the tracer.
     relays: super::relay::Relays,
+    /// The irradiance cache (`-aa` > 0 with ambient bounces; see `irrcache`).
+    irrcache: Option<super::irrcache::IrradianceCache>,
 }
 
 impl Tracer {
@@ -121,6 +123,7 @@ impl Tracer {
         let b = world.geometry.bounds();
         let diagonal = (b.max - b.min).length();
         let scene_size = if diagonal.is_finite() { diagonal } else { 0.0 };
+        let irrcache = super::irrcache::IrradianceCache::for_params(&params, b.min, b.max);
         let mut tracer = Tracer {
             world,
             params,
@@ -131,6 +134,7 @@ impl Tracer {
             scene_size,
             photon_maps: None,
             relays: Default::default(),
+            irrcache,
         };
         tracer.relays = tracer.build_relays();
         tracer
@@ -583,6 +587,10 @@ impl RayTracer for Tracer {
 
     fn mirror_split(&self, ray: &Ray, request: &TraceRequest) -> Option<MirrorSplit> {
         Some(self.mirror_split_of(ray, request))
+    }
+
+    fn irradiance_cache(&self) -> Option<&super::irrcache::IrradianceCache> {
+        self.irrcache.as_ref()
     }
 
     fn irradiance(&self, point: DVec3, normal: DVec3, request: &TraceRequest) -> Rgb {

@@ -101,4 +101,10 @@ pub trait RayTracer: Sync {
     /// Irradiance arriving at `point` from the hemisphere around unit `normal`, as `rtrace
     /// -I` computes it for sensor points (no surface needed at the point).
     fn irradiance(&self, point: DVec3, normal: DVec3, request: &TraceRequest) -> Rgb;
+
+    /// The irradiance cache the tracer fills (`-aa` > 0), which drivers run in waves of
+    /// units (see [`super::irrcache::run_units`]); `None` for tracers without one.
+    fn irradiance_cache(&self) -> Option<&super::irrcache::IrradianceCache> {
+        None
+    }
 }

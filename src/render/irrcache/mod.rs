@@ -1,0 +1,303 @@
+//! The irradiance cache (RADIANCE's `-aa -ar -af -aw`): ambient values computed by
+//! hemisphere sampling are kept as [`Record`]s (value, validity radius, gradients) and
+//! interpolated at nearby points, following Ward's method as RADIANCE implements it
+//! (`ambient.c`, `ambcomp.c`): records weighed by `1 / (d/R + sqrt(1 - n.ni))` and accepted
+//! below `-aa`, extrapolated by their translational and rotational gradients, radii
+//! clamped between the `-ar` minimum (`cube / ar`) and maximum (`64` times that, at most a
+//! fifth of the cube).
+//!
+//! * [`IrradianceCache`]: the global records behind a lock, with the `-aw` running
+//!   average; `lookup` and `insert` are what the ambient calculation calls.
+//! * Determinism ([`run_units`]): drivers split their work into fixed *units* (a few
+//!   pixels or rays) and run a *wave* of units in parallel. During a wave the global
+//!   cache is frozen: each unit sees it plus the records it made itself, and after the
+//!   wave the units' records are merged in unit order. Outside a unit (a single caller)
+//!   records go straight to the global cache.
+//! * `record`: a record's weight and extrapolation; `store`: records in an octree;
+//!   `gradient`: a hemisphere of samples to value, radius and gradients; `file`: the
+//!   `-af` file format.
+
+mod file;
+mod gradient;
+mod record;
+mod store;
+mod wave;
+
+pub use file::CacheFileError;
+pub(crate) use gradient::{estimate, Hemisphere};
+pub use record::{Query, Record};
+pub use wave::run_units;
+
+use crate::material::{Rgb, FTINY};
+use glam::DVec3;
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::RwLock;
+use store::Store;
+
+/// RADIANCE's assumed average reflectance (`AVGREFL`): the coefficient sample rays of a
+/// cached value carry, and the factor by which record weights fall per ambient level.
+pub const AVERAGE_REFLECTANCE: f64 = 0.5;
+
+/// The radii and accuracy the cache works with (RADIANCE's `setambres`, `setambacc`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CacheSettings {
+    /// `-aa`.
+    pub accuracy: f64,
+    /// `cube / -ar` (a tiny positive length with `-ar 0`).
+    pub min_radius: f64,
+    /// `64 * min_radius`, at most a fifth of the cube.
+    pub max_radius: f64,
+    /// The cube the octree covers.
+    pub origin: DVec3,
+    pub size: f64,
+}
+
+impl CacheSettings {
+    /// Settings for `-aa accuracy -ar resolution` over the scene bounds.
+    pub fn new(accuracy: f64, resolution: i32, min: DVec3, max: DVec3) -> CacheSettings {
+        let extent = max - min;
+        let mut size = extent.max_element();
+        if !(size.is_finite() && size > 0.0) {
+            size = 1.0;
+        }
+        let centre = if (min + max).is_finite() {
+            (min + max) * 0.5
+        } else {
+            DVec3::ZERO
+        };
+        // A little margin so that points on the bounds lie inside the cube.
+        size *= 1.0 + 1e-6;
+        let origin = centre - DVec3::splat(size * 0.5);
+        let (mut min_radius, mut max_radius) = if resolution <= 0 {
+            (0.0, size * 0.2)
+        } else {
+            let m = size / resolution as f64;
+            (m, (64.0 * m).min(size * 0.2))
+        };
+        if min_radius <= FTINY {
+            min_radius = 10.0 * FTINY;
+        }
+        if max_radius <= min_radius {
+            max_radius = 64.0 * min_radius;
+        }
+        CacheSettings {
+            accuracy: accuracy.max(0.0),
+            min_radius,
+            max_radius,
+            origin,
+            size,
+        }
+    }
+
+    /// A record's radius from its hemisphere's harmonic mean distance and relative
+    /// translational gradient, for a record of `weight` (RADIANCE's rules): a steep
+    /// gradient shrinks the radius, the radius is at least the minimum (where the
+    /// gradient is then capped), and lighter records reach further, up to the maximum.
+    /// Returns (radius, gradient).
+    pub fn radius(&self, harmonic: f64, gradient: DVec3, weight: f64) -> (f64, DVec3) {
+        let mut radius = if harmonic.is_finite() {
+            harmonic
+        } else {
+            self.max_radius
+        };
+        let mut gradient = gradient;
+        let g2 = gradient.length_squared();
+        if g2 * radius * radius > 1.0 {
+            radius = 1.0 / g2.sqrt();
+        }
+        if radius < self.min_radius {
+            radius = self.min_radius;
+            if g2 * radius * radius > 1.0 {
+                gradient /= radius * g2.sqrt();
+            }
+        }
+        radius /= weight.max(FTINY).sqrt();
+        (radius.min(self.max_radius), gradient)
+    }
+}
+
+/// Counts of what the cache did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CacheStats {
+    /// Records read from the `-af` file.
+    pub loaded: u64,
+    /// Records computed in this run.
+    pub created: u64,
+    /// Lookups answered by interpolation.
+    pub interpolated: u64,
+    /// Records in the cache now.
+    pub records: u64,
+}
+
+/// The irradiance cache of one render.
+pub struct IrradianceCache {
+    settings: CacheSettings,
+    global: RwLock<Store>,
+    /// Tells this cache's unit scopes from another's on the same thread.
+    id: u64,
+    loaded: AtomicU64,
+    created: AtomicU64,
+    interpolated: AtomicU64,
+}
+
+static NEXT_ID: AtomicU64 = AtomicU64::new(1);
+
+impl IrradianceCache {
+    /// The cache `params` ask for over the scene bounds: `-aa` above zero with ambient
+    /// bounces to cache (`None` otherwise: the ambient calculation is then Monte Carlo).
+    pub fn for_params(
+        params: &crate::render::RenderParams,
+        min: DVec3,
+        max: DVec3,
+    ) -> Option<IrradianceCache> {
+        let a = &params.ambient;
+        (a.accuracy > FTINY && a.bounces > 0 && a.divisions > 0)
+            .then(|| IrradianceCache::new(CacheSettings::new(a.accuracy, a.resolution, min, max)))
+    }
+
+    pub fn new(settings: CacheSettings) -> IrradianceCache {
+        IrradianceCache {
+            global: RwLock::new(Store::new(
+                settings.origin,
+                settings.size,
+                settings.accuracy,
+            )),
+            settings,
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            loaded: AtomicU64::new(0),
+            created: AtomicU64::new(0),
+            interpolated: AtomicU64::new(0),
+        }
+    }
+
+    pub fn settings(&self) -> &CacheSettings {
+        &self.settings
+    }
+
+    pub fn stats(&self) -> CacheStats {
+        CacheStats {
+            loaded: self.loaded.load(Ordering::Relaxed),
+            created: self.created.load(Ordering::Relaxed),
+            interpolated: self.interpolated.load(Ordering::Relaxed),
+            records: self.read().len() as u64,
+        }
+    }
+
+    fn read(&self) -> std::sync::RwLockReadGuard<'_, Store> {
+        self.global.read().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn write(&self) -> std::sync::RwLockWriteGuard<'_, Store> {
+        self.global.write().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The interpolated value at `position` (unit `normal`) for a ray of ambient depth
+    /// `level` and `weight`, or `None` when no record is valid there. `jitter` in [0, 1)
+    /// varies the acceptance limit.
+    pub fn lookup(
+        &self,
+        position: DVec3,
+        normal: DVec3,
+        level: i32,
+        weight: f64,
+        jitter: f64,
+    ) -> Option<Rgb> {
+        let q = Query {
+            position,
+            normal,
+            level,
+            weight,
+            accuracy: self.settings.accuracy,
+            min_radius: self.settings.min_radius,
+            jitter,
+        };
+        let mut sum = self.read().sum(&q, true);
+        wave::with_unit_store(self.id, |local| {
+            let s = local.sum(&q, true);
+            sum.value += s.value;
+            sum.weight += s.weight;
+        });
+        (sum.weight > FTINY).then(|| {
+            self.interpolated.fetch_add(1, Ordering::Relaxed);
+            sum.value / sum.weight
+        })
+    }
+
+    /// Stores a new record: in the current unit's list inside a wave, else globally.
+    pub fn insert(&self, record: Record) {
+        self.created.fetch_add(1, Ordering::Relaxed);
+        let mut record = Some(record);
+        wave::with_unit_store(self.id, |local| {
+            if let Some(r) = record.take() {
+                local.insert(r);
+            }
+        });
+        if let Some(r) = record {
+            self.write().insert(r);
+        }
+    }
+
+    /// The `-av` value averaged with the cache's values for `-aw weight` (RADIANCE's
+    /// log average: `exp((w ln|av| + sum ln|v|) / (w + n))`, in the colour of `-av`, or
+    /// grey when `-av` is black).
+    pub fn average_value(&self, av: Rgb, weight: i32) -> Rgb {
+        if weight <= 0 {
+            return av;
+        }
+        let (mut sum, mut n) = self.read().log_average();
+        wave::with_unit_store(self.id, |local| {
+            let (s, c) = local.log_average();
+            sum += s;
+            n += c;
+        });
+        if n == 0 {
+            return av;
+        }
+        let l = av.bright();
+        if l > FTINY {
+            let mean = ((l.ln() * weight as f64 + sum) / (weight as f64 + n as f64)).exp();
+            av * (mean / l)
+        } else {
+            Rgb::gray((sum / n as f64).exp())
+        }
+    }
+
+    /// Adds the records of an `-af` file (see `file.rs`); returns how many.
+    pub fn load_file(&self, path: &Path) -> Result<u64, CacheFileError> {
+        let records = file::read(path)?;
+        let n = records.len() as u64;
+        let mut g = self.write();
+        for r in records {
+            g.insert(r);
+        }
+        self.loaded.fetch_add(n, Ordering::Relaxed);
+        Ok(n)
+    }
+
+    /// Writes every record (loaded and new) to `path`, beside and renamed into place.
+    pub fn save_file(&self, path: &Path, header: &str) -> Result<(), CacheFileError> {
+        let g = self.read();
+        file::write(path, header, g.records())
+    }
+
+    /// Merges the records of finished units, in unit order.
+    fn merge(&self, units: Vec<Store>) {
+        if units.iter().all(|u| u.len() == 0) {
+            return;
+        }
+        let mut g = self.write();
+        for u in units {
+            for r in u.records() {
+                g.insert(r.clone());
+            }
+        }
+    }
+
+    fn unit_store(&self) -> Store {
+        self.read().empty_like()
+    }
+}
+
+#[cfg(test)]
+mod tests;

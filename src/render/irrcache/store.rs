@@ -1,0 +1,213 @@
+//! A set of records with a spatial index: an octree over the scene cube in which each
+//! record sits at the deepest node that is still at least as large as its reach, so a
+//! lookup visits only the nodes whose box, grown by its own size, holds the point
+//! (RADIANCE's ambient tree, with the reach as the node-size criterion).
+
+use super::record::{Query, Record};
+use crate::material::Rgb;
+use glam::DVec3;
+
+/// Deepest octree level (a guard against degenerate radii).
+const MAX_DEPTH: usize = 24;
+
+/// Records and their octree.
+#[derive(Clone, Debug)]
+pub struct Store {
+    records: Vec<Record>,
+    nodes: Vec<Node>,
+    origin: DVec3,
+    size: f64,
+    accuracy: f64,
+    /// Sum of log(brightness) over the records with a positive value, and their count:
+    /// the `-aw` running average.
+    log_sum: f64,
+    log_count: u64,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Node {
+    /// Index of the first of 8 consecutive children.
+    kids: Option<u32>,
+    items: Vec<u32>,
+}
+
+/// A weighted sum of extrapolated record values.
+#[derive(Clone, Copy, Debug)]
+pub struct Sum {
+    pub value: Rgb,
+    pub weight: f64,
+}
+
+impl Default for Sum {
+    fn default() -> Self {
+        Sum {
+            value: Rgb::BLACK,
+            weight: 0.0,
+        }
+    }
+}
+
+impl Store {
+    /// An empty store over the cube at `origin` with edge `size`, for lookups at
+    /// `accuracy` (which sets each record's reach).
+    pub fn new(origin: DVec3, size: f64, accuracy: f64) -> Store {
+        Store {
+            records: Vec::new(),
+            nodes: vec![Node::default()],
+            origin,
+            size: if size > 0.0 && size.is_finite() {
+                size
+            } else {
+                1.0
+            },
+            accuracy,
+            log_sum: 0.0,
+            log_count: 0,
+        }
+    }
+
+    /// An empty store with the same cube and accuracy.
+    pub fn empty_like(&self) -> Store {
+        Store::new(self.origin, self.size, self.accuracy)
+    }
+
+    pub fn len(&self) -> usize {
+        self.records.len()
+    }
+
+    pub fn records(&self) -> &[Record] {
+        &self.records
+    }
+
+    /// (sum of log brightness, count) of the positive records, for `-aw`.
+    pub fn log_average(&self) -> (f64, u64) {
+        (self.log_sum, self.log_count)
+    }
+
+    pub fn insert(&mut self, record: Record) {
+        let reach = record.reach(self.accuracy);
+        let id = self.records.len() as u32;
+        let b = record.value.bright();
+        if b > crate::material::FTINY {
+            self.log_sum += b.ln();
+            self.log_count += 1;
+        }
+        let pos = record.position;
+        self.records.push(record);
+        let (mut node, mut c0, mut s) = (0usize, self.origin, self.size);
+        for _ in 0..MAX_DEPTH {
+            let half = s * 0.5;
+            if half < reach {
+                break;
+            }
+            let kids = match self.nodes[node].kids {
+                Some(k) => k as usize,
+                None => {
+                    let k = self.nodes.len();
+                    self.nodes.resize_with(k + 8, Node::default);
+                    self.nodes[node].kids = Some(k as u32);
+                    k
+                }
+            };
+            let mut branch = 0;
+            for axis in 0..3 {
+                if pos[axis] > c0[axis] + half {
+                    c0[axis] += half;
+                    branch |= 1 << axis;
+                }
+            }
+            node = kids + branch;
+            s = half;
+        }
+        self.nodes[node].items.push(id);
+    }
+
+    /// The weighted sum of the records valid at `q` (with or without their gradients).
+    pub fn sum(&self, q: &Query, with_gradients: bool) -> Sum {
+        let mut sum = Sum::default();
+        self.visit(0, self.origin, self.size, q, with_gradients, &mut sum);
+        sum
+    }
+
+    fn visit(&self, node: usize, c0: DVec3, s: f64, q: &Query, grad: bool, sum: &mut Sum) {
+        let n = &self.nodes[node];
+        for &id in &n.items {
+            let r = &self.records[id as usize];
+            if let Some(w) = r.weight_at(q) {
+                sum.value += r.extrapolate(q.position, q.normal, grad) * w;
+                sum.weight += w;
+            }
+        }
+        let Some(kids) = n.kids else {
+            return;
+        };
+        let half = s * 0.5;
+        let p = q.position;
+        for i in 0..8 {
+            let mut ck0 = c0;
+            let mut inside = true;
+            for axis in 0..3 {
+                if i & (1 << axis) != 0 {
+                    ck0[axis] += half;
+                }
+                if p[axis] < ck0[axis] - half || p[axis] > ck0[axis] + 2.0 * half {
+                    inside = false;
+                    break;
+                }
+            }
+            if inside {
+                self.visit(kids as usize + i, ck0, half, q, grad, sum);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn rec(p: DVec3, radius: f64) -> Record {
+        Record {
+            position: p,
+            normal: DVec3::Z,
+            value: Rgb::gray(1.0),
+            radius,
+            pos_gradient: DVec3::ZERO,
+            dir_gradient: DVec3::ZERO,
+            level: 0,
+            weight: 1.0,
+        }
+    }
+
+    #[test]
+    fn the_octree_finds_what_a_linear_scan_finds() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let mut store = Store::new(DVec3::ZERO, 10.0, 0.2);
+        for _ in 0..500 {
+            let p = DVec3::new(rng.gen::<f64>() * 10.0, rng.gen::<f64>() * 10.0, 1.0);
+            store.insert(rec(p, 0.05 + rng.gen::<f64>() * 3.0));
+        }
+        for _ in 0..200 {
+            let q = Query {
+                position: DVec3::new(rng.gen::<f64>() * 10.0, rng.gen::<f64>() * 10.0, 1.0),
+                normal: DVec3::Z,
+                level: 0,
+                weight: 1.0,
+                accuracy: 0.2,
+                min_radius: 0.01,
+                jitter: 0.5,
+            };
+            let tree = store.sum(&q, true);
+            let (mut v, mut w) = (0.0, 0.0);
+            for r in store.records() {
+                if let Some(x) = r.weight_at(&q) {
+                    w += x;
+                    v += x * r.value.avg();
+                }
+            }
+            assert!((tree.weight - w).abs() <= 1e-9 * w.max(1.0));
+            assert!((tree.value.avg() - v).abs() <= 1e-9 * v.max(1.0));
+        }
+    }
+}

@@ -1,0 +1,236 @@
+use super::store::Store;
+use super::*;
+use crate::sampling::stratified_cosine;
+
+fn settings(accuracy: f64, ar: i32) -> CacheSettings {
+    CacheSettings::new(accuracy, ar, DVec3::ZERO, DVec3::splat(10.0))
+}
+
+fn record(p: DVec3, v: f64, radius: f64) -> Record {
+    Record {
+        position: p,
+        normal: DVec3::Z,
+        value: Rgb::gray(v),
+        radius,
+        pos_gradient: DVec3::new(0.01, 0.0, 0.0),
+        dir_gradient: DVec3::new(0.0, -0.02, 0.0),
+        level: 0,
+        weight: 1.0,
+    }
+}
+
+#[test]
+fn ambient_resolution_sets_the_radius_limits() {
+    // -ar 64 over a 10-unit cube: minimum 10/64, maximum 64 times that capped at 2.
+    let s = settings(0.2, 64);
+    assert!((s.min_radius - 10.0 * (1.0 + 1e-6) / 64.0).abs() < 1e-9);
+    assert!((s.max_radius - 2.0 * (1.0 + 1e-6)).abs() < 1e-9);
+    let s = settings(0.2, 1024);
+    assert!((s.max_radius / s.min_radius - 64.0).abs() < 1e-9);
+    // A close wall (harmonic distance 0.01) cannot make a record smaller than the
+    // minimum: that is what spaces records at least cube / ar apart.
+    let s = settings(0.2, 64);
+    let (r, _) = s.radius(0.01, DVec3::ZERO, 1.0);
+    assert_eq!(r, s.min_radius);
+    // Open space gives the maximum; lighter records reach further.
+    assert_eq!(s.radius(f64::INFINITY, DVec3::ZERO, 1.0).0, s.max_radius);
+    let (r1, _) = s.radius(0.5, DVec3::ZERO, 1.0);
+    let (r2, _) = s.radius(0.5, DVec3::ZERO, 0.25);
+    assert!((r2 / r1 - 2.0).abs() < 1e-12);
+    // A steep gradient shrinks the radius to 1/|g|; at the minimum the gradient is capped.
+    let (r, g) = s.radius(1.0, DVec3::new(2.0, 0.0, 0.0), 1.0);
+    assert!((r - 0.5).abs() < 1e-12 && g.x == 2.0);
+    let (r, g) = s.radius(1.0, DVec3::new(100.0, 0.0, 0.0), 1.0);
+    assert_eq!(r, s.min_radius);
+    assert!((g.length() * r - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn lookup_needs_a_record_within_the_accuracy() {
+    let cache = IrradianceCache::new(settings(0.2, 64));
+    assert!(cache
+        .lookup(DVec3::splat(5.0), DVec3::Z, 0, 1.0, 0.5)
+        .is_none());
+    cache.insert(record(DVec3::splat(5.0), 2.0, 1.0));
+    let v = cache.lookup(DVec3::new(5.1, 5.0, 5.0), DVec3::Z, 0, 1.0, 0.5);
+    // Extrapolated by the translational gradient: 2 (1 + 0.01 * 0.1).
+    assert!((v.unwrap().avg() - 2.002).abs() < 1e-12);
+    assert!(cache
+        .lookup(DVec3::new(5.3, 5.0, 5.0), DVec3::Z, 0, 1.0, 0.5)
+        .is_none());
+    let stats = cache.stats();
+    assert_eq!(
+        (stats.created, stats.interpolated, stats.records),
+        (1, 1, 1)
+    );
+}
+
+#[test]
+fn gradients_interpolate_a_linearly_lit_plane_better() {
+    // A floor under a ceiling at height h whose radiance grows along x (L = a + b x). The
+    // true mean radiance at floor point x is a + b x. Records 0.4 apart (radius from the
+    // hemisphere, -aa 0.3); the interpolation with gradients must beat the one without
+    // by a wide margin (it is exact for the linear part up to the gradient estimate's
+    // error, which the gradient module tests at 10%).
+    let (a, b, h) = (1.0, 0.5, 0.5);
+    let s = CacheSettings::new(0.3, 16, DVec3::splat(-2.0), DVec3::splat(2.0));
+    let mut store = Store::new(s.origin, s.size, s.accuracy);
+    let (nt, np) = (12, 38);
+    for k in 0..8 {
+        let x0 = -1.4 + 0.4 * k as f64;
+        let mut values = Vec::new();
+        let mut distances = Vec::new();
+        for i in 0..nt {
+            for j in 0..np {
+                let w = stratified_cosine(DVec3::Z, i, j, nt, np, 0.5, 0.5);
+                let r = h / w.z;
+                values.push(Rgb::gray(a + b * (x0 + r * w.x)));
+                distances.push(r);
+            }
+        }
+        let e = estimate(&Hemisphere {
+            normal: DVec3::Z,
+            nt,
+            np,
+            values: &values,
+            distances: &distances,
+        });
+        let (radius, pos_gradient) = s.radius(e.harmonic_distance, e.pos_gradient, 1.0);
+        store.insert(Record {
+            position: DVec3::new(x0, 0.0, 0.0),
+            normal: DVec3::Z,
+            value: e.mean,
+            radius,
+            pos_gradient,
+            dir_gradient: e.dir_gradient,
+            level: 0,
+            weight: 1.0,
+        });
+    }
+    let (mut with, mut without, mut n) = (0.0, 0.0, 0);
+    for k in 0..50 {
+        let x = -1.0 + 2.0 * k as f64 / 49.0;
+        let q = Query {
+            position: DVec3::new(x, 0.05, 0.0),
+            normal: DVec3::Z,
+            level: 0,
+            weight: 1.0,
+            accuracy: s.accuracy,
+            min_radius: s.min_radius,
+            jitter: 0.5,
+        };
+        let truth = a + b * x;
+        let g = store.sum(&q, true);
+        let p = store.sum(&q, false);
+        if g.weight <= 0.0 {
+            continue;
+        }
+        with += (g.value.avg() / g.weight - truth).powi(2);
+        without += (p.value.avg() / p.weight - truth).powi(2);
+        n += 1;
+    }
+    assert!(n > 40, "records cover the line ({n} of 50 points)");
+    assert!(with < 0.1 * without, "rms with {with} without {without}");
+}
+
+#[test]
+fn the_running_average_weighs_av_against_cached_values() {
+    let cache = IrradianceCache::new(settings(0.2, 64));
+    let av = Rgb::new(0.2, 0.1, 0.1);
+    assert_eq!(cache.average_value(av, 5), av, "nothing cached yet");
+    cache.insert(record(DVec3::splat(1.0), 1.0, 1.0));
+    cache.insert(record(DVec3::splat(2.0), 1.0, 1.0));
+    assert_eq!(cache.average_value(av, 0), av, "-aw 0: -av as given");
+    // exp((5 ln l + 2 ln 1) / 7), in av's colour.
+    let l = av.bright();
+    let expect = (5.0 * l.ln() / 7.0).exp();
+    let v = cache.average_value(av, 5);
+    assert!((v.bright() - expect).abs() < 1e-12);
+    assert!((v.r / v.g - 2.0).abs() < 1e-12);
+    assert!((cache.average_value(Rgb::BLACK, 5).avg() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn cache_files_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("amb.cache");
+    let cache = IrradianceCache::new(settings(0.2, 64));
+    for k in 0..10 {
+        let mut r = record(DVec3::new(k as f64, 1.0, 2.0), 0.1 * k as f64, 0.5);
+        r.level = k % 3;
+        r.weight = 0.5f64.powi(k % 3);
+        cache.insert(r);
+    }
+    cache.save_file(&path, "-ab 2 -aa 0.2").unwrap();
+    let again = IrradianceCache::new(settings(0.2, 64));
+    assert_eq!(again.load_file(&path).unwrap(), 10);
+    assert_eq!(again.read().records(), cache.read().records());
+    assert_eq!(again.stats().loaded, 10);
+    // No temporary files are left beside it.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn corrupt_cache_files_are_named_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("amb.cache");
+    let records: Vec<Record> = (0..3)
+        .map(|k| record(DVec3::splat(k as f64), 1.0, 1.0))
+        .collect();
+    let good = file::encode("hdr", &records);
+    let check = |bytes: &[u8], want: &str| {
+        std::fs::write(&path, bytes).unwrap();
+        let e = IrradianceCache::new(settings(0.2, 64))
+            .load_file(&path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want) && e.contains("amb.cache"), "{e}");
+    };
+    check(b"#?RADIANCE\n", "not an irradiance cache");
+    let mut v = good.clone();
+    v[8] = 9;
+    check(&v, "version 9");
+    check(&good[..good.len() - 20], "truncated");
+    let mut v = good.clone();
+    let mid = v.len() / 2;
+    v[mid] ^= 0x40;
+    check(&v, "checksum");
+    let e = IrradianceCache::new(settings(0.2, 64))
+        .load_file(&dir.path().join("missing"))
+        .unwrap_err();
+    assert!(e.to_string().contains("missing"), "{e}");
+}
+
+#[test]
+fn waves_give_the_same_records_on_any_thread_count() {
+    // Units that look up and insert: the final cache and the results must not depend on
+    // the pool size.
+    let run = |threads: usize| {
+        let cache = IrradianceCache::new(settings(0.2, 64));
+        let items: Vec<usize> = (0..200).collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let out = pool.install(|| {
+            run_units(Some(&cache), &items, 4, 8, |&i| {
+                // 50 places visited 4 times each, in a scrambled order.
+                let k = (i * 7) % 50;
+                let p = DVec3::new((k % 10) as f64 * 0.4, (k / 10) as f64 * 0.4, 1.0);
+                match cache.lookup(p, DVec3::Z, 0, 1.0, 0.5) {
+                    Some(v) => v.avg(),
+                    None => {
+                        cache.insert(record(p, i as f64, 1.0));
+                        i as f64
+                    }
+                }
+            })
+        });
+        let records = cache.read().records().to_vec();
+        (out, records)
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+    assert!(one.1.len() < 200, "later waves interpolate");
+}
