@@ -20,19 +20,14 @@ pub fn apply(option: &str, args: &mut ArgCursor, params: &mut RenderParams) -> R
         "-ab" => p.ambient.bounces = args.value(option)?,
         "-ad" => p.ambient.divisions = args.value(option)?,
         "-as" => p.ambient.super_samples = args.value(option)?,
-        "-aa" => {
-            let aa: f64 = args.value(option)?;
-            if aa != 0.0 {
-                bail!(
-                    "-aa {aa}: the irradiance cache is not yet supported; \
-                     use -aa 0 (Monte Carlo ambient sampling)"
-                );
-            }
-            p.ambient.accuracy = 0.0;
-        }
-        "-ar" | "-af" | "-aF" => bail!(
-            "{option}: the irradiance cache is not yet supported; \
-             use -aa 0 (Monte Carlo ambient sampling)"
+        // -aa 0 turns the irradiance cache off (Monte Carlo ambient sampling); negative
+        // values count as 0, as RADIANCE's do.
+        "-aa" => p.ambient.accuracy = args.value::<f64>(option)?.max(0.0),
+        "-ar" => p.ambient.resolution = args.value(option)?,
+        "-af" => p.ambient.cache_file = Some(args.word(option)?.into()),
+        "-aF" => bail!(
+            "-aF: ambient value files shared between processes are not supported \
+             (use -af FILE, or one process with -n threads)"
         ),
         "-av" => p.ambient.value = args.reals::<3>(option)?,
         "-aw" => p.ambient.value_weight = args.value(option)?,
@@ -122,10 +117,23 @@ mod tests {
     }
 
     #[test]
-    fn irradiance_cache_is_named_unsupported() {
-        let e = parse(&["-aa", "0.1"], RenderParams::rpict_defaults()).unwrap_err();
-        assert!(e.to_string().contains("not yet supported"), "{e}");
-        assert!(parse(&["-aa", "0"], RenderParams::rpict_defaults()).is_ok());
+    fn irradiance_cache_options() {
+        let p = parse(
+            &["-aa", "0.15", "-ar", "32", "-af", "amb.cache", "-aw", "4"],
+            RenderParams::rpict_defaults(),
+        )
+        .unwrap();
+        assert_eq!(p.ambient.accuracy, 0.15);
+        assert_eq!(p.ambient.resolution, 32);
+        assert_eq!(p.ambient.value_weight, 4);
+        assert_eq!(
+            p.ambient.cache_file.as_deref(),
+            Some(std::path::Path::new("amb.cache"))
+        );
+        let p = parse(&["-aa", "-1"], RenderParams::rpict_defaults()).unwrap();
+        assert_eq!(p.ambient.accuracy, 0.0);
+        let e = parse(&["-aF", "x"], RenderParams::rpict_defaults()).unwrap_err();
+        assert!(e.to_string().contains("not supported"), "{e}");
         let e = parse(&["-ab", "x"], RenderParams::rpict_defaults()).unwrap_err();
         assert!(e.to_string().contains("-ab"), "{e}");
     }

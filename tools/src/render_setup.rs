@@ -23,9 +23,37 @@ const MAX_HEADER: u64 = 1 << 20;
 pub struct Renderer {
     pub tracer: Box<dyn RayTracer>,
     pub photon_maps: Option<Arc<PhotonMaps>>,
+    /// The `-af` file the irradiance cache was loaded from and is saved to, with the
+    /// header text saved with it.
+    pub ambient_file: Option<(PathBuf, String)>,
 }
 
 impl Renderer {
+    /// Saves the irradiance cache to its `-af` file (loaded records and new ones), if
+    /// there is one.
+    pub fn save_ambient_file(&self) -> Result<()> {
+        if let (Some((path, header)), Some(cache)) =
+            (&self.ambient_file, self.tracer.irradiance_cache())
+        {
+            cache.save_file(path, header)?;
+        }
+        Ok(())
+    }
+
+    /// The irradiance cache's line of `-t` (none without a cache).
+    pub fn cache_report(&self) -> Vec<String> {
+        self.tracer
+            .irradiance_cache()
+            .map(|c| {
+                let s = c.stats();
+                vec![format!(
+                    "irradiance cache: {} records ({} loaded, {} computed), {} interpolations",
+                    s.records, s.loaded, s.created, s.interpolated
+                )]
+            })
+            .unwrap_or_default()
+    }
+
     /// The photon statistics lines of `-t` (none without photon maps).
     pub fn photon_report(&self) -> Vec<String> {
         self.photon_maps
@@ -118,10 +146,56 @@ pub fn load_renderer(
     if let Some(m) = &photon_maps {
         tracer = tracer.with_photon_maps(m.clone());
     }
+    let ambient_file = open_ambient_file(program, octree, &tracer)?;
     Ok(Renderer {
         tracer: Box::new(tracer),
         photon_maps,
+        ambient_file,
     })
+}
+
+/// Loads the `-af` file into the tracer's irradiance cache when the file exists (it is
+/// written after the render otherwise). As RADIANCE, `-aa 0` leaves the file alone, with
+/// a warning.
+fn open_ambient_file(
+    program: &'static str,
+    octree: &Path,
+    tracer: &Tracer,
+) -> Result<Option<(PathBuf, String)>> {
+    let params = tracer.params();
+    let a = &params.ambient;
+    let Some(path) = &a.cache_file else {
+        return Ok(None);
+    };
+    let Some(cache) = tracer.irradiance_cache() else {
+        if a.accuracy <= 0.0 && params.warnings {
+            report::warn(
+                program,
+                format!(
+                    "zero ambient accuracy so \"{}\" not opened",
+                    path.display()
+                ),
+            );
+        }
+        return Ok(None);
+    };
+    if path.exists() {
+        cache.load_file(path)?;
+    }
+    let header = format!(
+        "{program} -av {} {} {} -aw {} -ab {} -aa {} -ad {} -as {} -ar {} {}",
+        a.value[0],
+        a.value[1],
+        a.value[2],
+        a.value_weight,
+        a.bounces,
+        a.accuracy,
+        a.divisions,
+        a.super_samples,
+        a.resolution,
+        octree.display()
+    );
+    Ok(Some((path.clone(), header)))
 }
 
 /// The information header of an octree file, one entry a line (with its `#?RADIANCE`

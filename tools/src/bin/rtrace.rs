@@ -89,8 +89,9 @@ fn body() -> Result<()> {
     pool.install(|| rtrace::run(tracer.as_ref(), &o.trace, input, &mut out))?;
     out.flush().context("write error")?;
     renderer.check_photon_lookups()?;
+    renderer.save_ambient_file()?;
     if o.render.report_interval > 0.0 {
-        for l in renderer.photon_report() {
+        for l in renderer.cache_report().into_iter().chain(renderer.photon_report()) {
             eprintln!("rtrace: {l}");
         }
     }
