@@ -5,6 +5,7 @@ mod bias;
 mod common;
 mod gather;
 mod gendaylit;
+mod irrcache;
 mod media;
 mod mesh_tools;
 mod mkpmap;

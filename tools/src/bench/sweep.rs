@@ -323,7 +323,7 @@ pub fn classic_rows(runner: &Runner, p: &Prepared) -> Vec<Row> {
         .classic
         .iter()
         .map(|check| {
-            let mut args = words("-h -i");
+            let mut args = words("-h -i -aa 0");
             args.extend(check.options.iter().cloned());
             args.push(p.octree.clone());
             let mut row = empty_row(&p.scene.name, "classic", &check.options.join(" "), 1);
@@ -474,7 +474,7 @@ impl<'a> Bench<'a> {
         s: &Settings,
         map: &str,
     ) -> Result<(Vec<f64>, f64, Option<u64>)> {
-        let mut args = words("-h -i");
+        let mut args = words("-h -i -aa 0");
         args.extend(["-n".to_string(), s.threads.to_string()]);
         match &s.gather {
             Some(g) => args.extend(words(g)),
