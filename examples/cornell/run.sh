@@ -16,7 +16,8 @@ bin="$root/target/release"
 "$bin/pmapinfo" "$out/cornell.gpm" "$out/cornell.cpm"
 # Photon-mapped render: caustic photons at the primary hits, global photons at the ends of
 # one bounce of ambient sampling (final gather), bandwidth 50 each; -t prints the photon
-# statistics. No irradiance cache yet, hence -aa 0.
+# statistics. -aa 0: a Monte Carlo final gather at every pixel (drop it, or give -aa .15
+# -ar 64, to cache the final gather as RADIANCE does; see docs/irrcache.md).
 "$bin/rpict" -vf "$here/view.vf" -x 512 -y 512 -ab 1 -ad 128 -aa 0 -as 0 -n 2 -t 10 \
     -ap "$out/cornell.gpm" 50 -ap "$out/cornell.cpm" 50 \
     -o "$out/cornell.hdr" "$out/cornell.oct"

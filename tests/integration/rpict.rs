@@ -195,7 +195,7 @@ fn option_errors_are_clear() {
         rpict(&["-vh", "200", "scene.oct"], d),
         "illegal horizontal view size",
     );
-    fails_with(rpict(&["-aa", "0.2", "scene.oct"], d), "irradiance cache");
+    fails_with(rpict(&["-aF", "x.amb", "scene.oct"], d), "-aF");
     fails_with(rpict(&["-vf", "none.vf", "scene.oct"], d), "none.vf");
     fails_with(rpict(&[], d), "missing octree argument");
 }

@@ -50,8 +50,8 @@ fn option_errors_are_clear() {
     fails_with(rtrace(&["-ovt", "scene.oct"], b"", d), "trace output");
     fails_with(rtrace(&["-ab", "two", "scene.oct"], b"", d), "-ab");
     fails_with(
-        rtrace(&["-aa", ".1", "scene.oct"], b"", d),
-        "irradiance cache",
+        rtrace(&["-aF", "x.amb", "scene.oct"], b"", d),
+        "-aF",
     );
     fails_with(
         rtrace(&["-ffc", "-ovL", "scene.oct"], b"", d),
