@@ -224,8 +224,9 @@ impl Sampler<'_> {
         let xres = self.opts.xres;
         let cache = self.tracer.irradiance_cache();
         let columns = grid(xres, step);
-        let samples: Vec<Rgb> =
-            run_units(cache, &columns, UNIT_PIXELS, usize::MAX, |&x| self.pixel(x, row));
+        let samples: Vec<Rgb> = run_units(cache, &columns, UNIT_PIXELS, usize::MAX, |&x| {
+            self.pixel(x, row)
+        });
         let mut line = vec![Rgb::BLACK; xres];
         for (&x, &c) in columns.iter().zip(&samples) {
             line[x] = c;

@@ -9,13 +9,13 @@
 //! thread count. A zero direction writes an empty record and (as RADIANCE does) flushes the
 //! output; `-x`/`-y` set the flush interval and the number of records to read.
 
+use super::irrcache::run_units;
 use super::tracer::{HitSummary, MirrorSplit, RayResult, RayTracer, TraceRequest};
 use crate::geom::Ray;
 use crate::material::Rgb;
 use crate::picture::cfmt::format_e;
 use crate::picture::to_rgbe;
 use glam::DVec3;
-use super::irrcache::run_units;
 use std::io::{self, BufRead, Write};
 
 /// RADIANCE's "infinite" distance, printed for rays that leave the scene (`FHUGE`).

@@ -171,10 +171,7 @@ fn open_ambient_file(
         if a.accuracy <= 0.0 && params.warnings {
             report::warn(
                 program,
-                format!(
-                    "zero ambient accuracy so \"{}\" not opened",
-                    path.display()
-                ),
+                format!("zero ambient accuracy so \"{}\" not opened", path.display()),
             );
         }
         return Ok(None);

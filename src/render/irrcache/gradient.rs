@@ -109,8 +109,8 @@ pub fn estimate(h: &Hemisphere<'_>) -> Estimate {
         let t = dir_of(phi_c);
         let mut rot_sum = 0.0;
         let mut theta_sum = 0.0;
-        for i in 0..nt {
-            rot_sum += at(i, j) * tan_mean[i];
+        for (i, tan) in tan_mean.iter().enumerate() {
+            rot_sum += at(i, j) * tan;
             if i > 0 {
                 let s = sin_edge(i);
                 let c2 = 1.0 - s * s;

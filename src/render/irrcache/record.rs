@@ -63,7 +63,8 @@ impl Record {
         let a2 = q.accuracy * q.accuracy * 1.21;
         let delta = self.position - q.position;
         let e1 = delta.length_squared() / (self.radius * self.radius);
-        if !(e1 <= a2) {
+        // Written to reject NaN too (a zero radius).
+        if e1.is_nan() || e1 > a2 {
             return None;
         }
         let cos = self.normal.dot(q.normal);
