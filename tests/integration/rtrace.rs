@@ -49,10 +49,7 @@ fn option_errors_are_clear() {
     fails_with(rtrace(&["-fq", "scene.oct"], b"", d), "-fq");
     fails_with(rtrace(&["-ovt", "scene.oct"], b"", d), "trace output");
     fails_with(rtrace(&["-ab", "two", "scene.oct"], b"", d), "-ab");
-    fails_with(
-        rtrace(&["-aF", "x.amb", "scene.oct"], b"", d),
-        "-aF",
-    );
+    fails_with(rtrace(&["-aF", "x.amb", "scene.oct"], b"", d), "-aF");
     fails_with(
         rtrace(&["-ffc", "-ovL", "scene.oct"], b"", d),
         "value output only",

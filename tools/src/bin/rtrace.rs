@@ -91,7 +91,11 @@ fn body() -> Result<()> {
     renderer.check_photon_lookups()?;
     renderer.save_ambient_file()?;
     if o.render.report_interval > 0.0 {
-        for l in renderer.cache_report().into_iter().chain(renderer.photon_report()) {
+        for l in renderer
+            .cache_report()
+            .into_iter()
+            .chain(renderer.photon_report())
+        {
             eprintln!("rtrace: {l}");
         }
     }
