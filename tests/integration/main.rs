@@ -11,6 +11,7 @@ mod gather;
 mod gendaylit;
 mod genrev;
 mod illum_cal;
+mod irrcache;
 mod media;
 mod mesh_tools;
 mod mkpmap;

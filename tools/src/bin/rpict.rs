@@ -171,6 +171,13 @@ fn body() -> Result<()> {
     })?;
     reporter.finish(stats.rays);
     renderer.check_photon_lookups()?;
+    renderer.save_ambient_file()?;
+    if o.render.report_interval > 0.0 {
+        // The photon statistics went out with the reporter's last line.
+        for l in renderer.cache_report() {
+            eprintln!("rpict: {l}");
+        }
+    }
     if let Some(w) = rgbe {
         w.finish()?;
     }
