@@ -76,7 +76,12 @@ struct MaterialTable {
 }
 
 impl MaterialTable {
-    fn build(scene: Arc<Scene>, warnings: &mut Vec<String>) -> Result<MaterialTable, WorldError> {
+    /// `search`: where programmable materials' function and data files are looked for first.
+    fn build(
+        scene: Arc<Scene>,
+        search: &[PathBuf],
+        warnings: &mut Vec<String>,
+    ) -> Result<MaterialTable, WorldError> {
         let mut t = MaterialTable {
             scene,
             ..MaterialTable::default()
@@ -108,7 +113,7 @@ impl MaterialTable {
             if t.compiled.contains_key(&target) {
                 continue;
             }
-            match Material::from_index(&scene, target) {
+            match Material::from_index_in(&scene, target, search) {
                 Ok(mat) => {
                     for alt in alternates(&mat) {
                         pending.push(alt);
@@ -309,10 +314,10 @@ impl World {
         let scene = Arc::new(scene);
         let geometry = SceneGeometry::build(&scene, loader)?;
         let mut warnings: Vec<String> = geometry.warnings().to_vec();
-        let mut scene_tables = vec![MaterialTable::build(scene.clone(), &mut warnings)?];
+        let mut scene_tables = vec![MaterialTable::build(scene.clone(), &compile.search_path, &mut warnings)?];
         let mut id = 1;
         while let Some(inner) = geometry.instanced_scene(id) {
-            scene_tables.push(MaterialTable::build(inner.clone(), &mut warnings)?);
+            scene_tables.push(MaterialTable::build(inner.clone(), &compile.search_path, &mut warnings)?);
             id += 1;
         }
         let mut mesh_tables = Vec::new();
@@ -322,7 +327,11 @@ impl World {
                 prims: mesh.modifiers.clone(),
                 files: Vec::new(),
             };
-            mesh_tables.push(MaterialTable::build(Arc::new(pseudo), &mut warnings)?);
+            mesh_tables.push(MaterialTable::build(
+                Arc::new(pseudo),
+                &compile.search_path,
+                &mut warnings,
+            )?);
             mid += 1;
         }
         let modifiers = ModifierTable::compile_geometry(&scene, &geometry, compile)?;

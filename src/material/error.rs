@@ -38,6 +38,9 @@ pub enum MaterialError {
     /// A RADIANCE material type this build cannot shade yet.
     #[error("{prim}: material type {kind} is not yet supported")]
     NotYetSupported { prim: PrimLabel, kind: PrimType },
+    /// A programmable material's function or data file cannot be loaded or compiled.
+    #[error("{prim}: {message}")]
+    Function { prim: PrimLabel, message: String },
     /// The primitive is a surface, pattern, texture or mixture, not a material.
     #[error("{prim}: not a material (it is a {class})")]
     NotAMaterial {

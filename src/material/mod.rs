@@ -49,6 +49,9 @@
 mod aniso;
 mod antimatter;
 mod args;
+mod brdf;
+mod brdf_brtd;
+pub mod brdf_program;
 mod color;
 mod dielectric;
 mod diffuse;
@@ -67,6 +70,7 @@ mod tests;
 
 pub use aniso::{Aniso, AnisoKind, AnisoShade, Orientation};
 pub use antimatter::{Antimatter, ClipAction, ClipSet};
+pub use brdf::{BrdfFunc, BrdfKind, BrdfShade};
 pub use color::Rgb;
 pub use dielectric::{fresnel_dielectric, Dielectric, DielectricShade};
 pub use error::{MaterialError, PrimLabel};
@@ -110,6 +114,8 @@ pub enum Material {
     Antimatter(Antimatter),
     /// A participating-medium boundary: invisible, the renderer changes the ray's medium.
     Mist(Mist),
+    /// plasfunc, metfunc, transfunc, plasdata, metdata, transdata, BRTDfunc (renderer only).
+    BrdfFunc(BrdfFunc),
 }
 
 /// A hit prepared for the renderer, or what to do instead of shading.
@@ -130,6 +136,7 @@ pub enum Shade {
     Mirror(SpecularRay),
     Dielectric(DielectricShade),
     Glass(GlassShade),
+    BrdfFunc(BrdfShade),
 }
 
 /// What a shadow ray toward a light source does at a surface.
@@ -157,6 +164,25 @@ impl Material {
 
     /// Parses `prim` (which must belong to `scene` for its string arguments to resolve).
     pub fn from_primitive(prim: &Primitive, scene: &Scene) -> Result<Material, MaterialError> {
+        Material::from_primitive_in(prim, scene, &[])
+    }
+
+    /// [`Material::from_index`], function and data files searched in `search` first.
+    pub fn from_index_in(
+        scene: &Scene,
+        index: ObjIndex,
+        search: &[std::path::PathBuf],
+    ) -> Result<Material, MaterialError> {
+        Material::from_primitive_in(scene.get(index), scene, search)
+    }
+
+    /// [`Material::from_primitive`], function and data files searched in `search` first
+    /// (then RAYPATH and radphoton's lib/).
+    pub fn from_primitive_in(
+        prim: &Primitive,
+        scene: &Scene,
+        search: &[std::path::PathBuf],
+    ) -> Result<Material, MaterialError> {
         use PrimType as T;
         let class = match prim.kind.class() {
             TypeClass::Material => None,
@@ -182,6 +208,13 @@ impl Material {
             }
             T::Antimatter => Material::Antimatter(Antimatter::parse(prim, scene)?),
             T::Mist => Material::Mist(Mist::parse(prim)?),
+            T::PlasFunc
+            | T::MetFunc
+            | T::TransFunc
+            | T::PlasData
+            | T::MetData
+            | T::TransData
+            | T::BrtdFunc => Material::BrdfFunc(BrdfFunc::parse(prim, search)?),
             kind => {
                 return Err(MaterialError::NotYetSupported {
                     prim: PrimLabel::of(prim),
@@ -226,6 +259,32 @@ impl Material {
             },
             Material::Antimatter(_) => Shade::Antimatter,
             Material::Mist(_) => Shade::PassThrough,
+            Material::BrdfFunc(m) => {
+                let ray = crate::func::ray::RayVars {
+                    dir: frame.dir,
+                    normal: frame.normal,
+                    rdot: frame.rod(),
+                    ..Default::default()
+                };
+                m.shade(frame, params, &ray)
+                    .map_or(Shade::PassThrough, Shade::BrdfFunc)
+            }
+        }
+    }
+
+    /// [`Material::shade`] with the ray variables function-programmed materials evaluate
+    /// their expressions with (`crate::modifier::ray_vars` of the hit).
+    pub fn shade_with_ray(
+        &self,
+        frame: &ShadingFrame,
+        params: &ShadeParams,
+        ray: &crate::func::ray::RayVars,
+    ) -> Shade {
+        match self {
+            Material::BrdfFunc(m) => m
+                .shade(frame, params, ray)
+                .map_or(Shade::PassThrough, Shade::BrdfFunc),
+            _ => self.shade(frame, params),
         }
     }
 
@@ -255,6 +314,18 @@ impl Material {
             Material::Emitter(_) => ShadowHit::Emitter,
             Material::Antimatter(_) => ShadowHit::Antimatter,
             Material::Mist(_) => ShadowHit::PassThrough,
+            Material::BrdfFunc(m) if m.kind == BrdfKind::Brtd => {
+                match brdf_brtd::shadow_transmission(m, frame) {
+                    Some(weight) => ShadowHit::Through(SpecularRay {
+                        dir: frame.dir,
+                        weight,
+                        kind: SpawnKind::Transmitted,
+                        medium: Medium::Inherit,
+                    }),
+                    None => ShadowHit::Blocked,
+                }
+            }
+            Material::BrdfFunc(_) => ShadowHit::Blocked,
         }
     }
 
@@ -286,6 +357,8 @@ impl Material {
                 store: false,
                 outcome: PhotonOutcome::Transfer,
             },
+            // Refused by mkpmap's material check (the photon map does not support them).
+            Material::BrdfFunc(_) => PhotonScatter::absorbed(),
         }
     }
 
@@ -312,7 +385,10 @@ impl Material {
             Material::Normal(m) => m.spec > FTINY || m.trans * m.tspec > FTINY,
             Material::Aniso(m) => m.spec > FTINY || m.trans * m.tspec > FTINY,
             Material::Mirror(_) | Material::Glass(_) | Material::Dielectric(_) => true,
-            Material::Emitter(_) | Material::Antimatter(_) | Material::Mist(_) => false,
+            Material::Emitter(_)
+            | Material::Antimatter(_)
+            | Material::Mist(_)
+            | Material::BrdfFunc(_) => false,
         }
     }
 
@@ -326,6 +402,7 @@ impl Material {
                     .map_or(Rgb::BLACK, |s| s.diffuse_reflectance())
             }
             Material::Aniso(m) => m.color * (1.0 - m.spec - m.trans * (1.0 - m.spec)).max(0.0),
+            Material::BrdfFunc(m) => m.diffuse_reflectance(),
             _ => Rgb::BLACK,
         }
     }
@@ -337,6 +414,7 @@ impl Shade {
         match self {
             Shade::Normal(s) => s.eval(light, omega),
             Shade::Aniso(s) => s.eval(light, omega),
+            Shade::BrdfFunc(s) => s.eval(light, omega),
             _ => Rgb::BLACK,
         }
     }
@@ -346,6 +424,7 @@ impl Shade {
         match self {
             Shade::Normal(s) => !s.purely_specular(),
             Shade::Aniso(_) => true,
+            Shade::BrdfFunc(s) => s.wants_direct(),
             _ => false,
         }
     }
@@ -363,6 +442,7 @@ impl Shade {
             Shade::Mirror(r) => vec![*r],
             Shade::Dielectric(s) => s.rays(),
             Shade::Glass(s) => s.rays(),
+            Shade::BrdfFunc(s) => s.specular_rays(),
             _ => Vec::new(),
         }
     }
@@ -371,6 +451,7 @@ impl Shade {
         match self {
             Shade::Normal(s) => s.ambient(),
             Shade::Aniso(s) => s.ambient(),
+            Shade::BrdfFunc(s) => s.ambient(),
             _ => Vec::new(),
         }
     }
@@ -380,6 +461,7 @@ impl Shade {
         match self {
             Shade::Normal(s) => s.diffuse_reflectance(),
             Shade::Aniso(s) => s.diffuse_reflectance(),
+            Shade::BrdfFunc(s) => s.diffuse_reflectance(),
             _ => Rgb::BLACK,
         }
     }

@@ -20,16 +20,26 @@ pub enum CheckError {
     Volume,
     #[error("contribution photon maps (-apC) are not yet supported")]
     Contribution,
+    /// A programmable material (plasfunc .. BRTDfunc): the photon map manual's section 2.1.
+    #[error("{0}: this material type is currently not supported by the photon map")]
+    Unsupported(String),
 }
 
 /// Checks the requested maps against the scene's materials.
 pub fn materials(world: &World, requests: &[MapRequest]) -> Result<(), CheckError> {
     let mut diffuse = false;
     let mut specular = false;
+    let mut unsupported = None;
     for_each_material(world, &mut |m| {
         diffuse |= m.has_diffuse();
         specular |= m.has_specular();
+        if let Material::BrdfFunc(b) = m {
+            unsupported.get_or_insert_with(|| b.compiled.code.label.clone());
+        }
     });
+    if let Some(label) = unsupported {
+        return Err(CheckError::Unsupported(label));
+    }
     for r in requests {
         match r.kind {
             // Judged by `media`, which knows the global medium.

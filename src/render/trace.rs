@@ -413,7 +413,11 @@ impl Tracer {
             let v = self.surface_value(&shade, hit, &child, rng, entry);
             return Outcome::Value(v.0 * PI, 0.0);
         }
-        let shade = material.shade(frame, &self.shade_params);
+        let shade = material.shade_with_ray(
+            frame,
+            &self.shade_params,
+            &crate::modifier::ray_vars(hit, frame.dir, hit.t),
+        );
         match shade {
             Shade::PassThrough => Outcome::Pass,
             Shade::Alternate(i) => Outcome::Alternate(i),

@@ -2,6 +2,7 @@
 //! (Registered as a test of the `radphoton-tools` package so the binaries are at hand.)
 
 mod bias;
+mod brdf_materials;
 mod common;
 mod gather;
 mod gendaylit;
