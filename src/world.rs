@@ -314,10 +314,18 @@ impl World {
         let scene = Arc::new(scene);
         let geometry = SceneGeometry::build(&scene, loader)?;
         let mut warnings: Vec<String> = geometry.warnings().to_vec();
-        let mut scene_tables = vec![MaterialTable::build(scene.clone(), &compile.search_path, &mut warnings)?];
+        let mut scene_tables = vec![MaterialTable::build(
+            scene.clone(),
+            &compile.search_path,
+            &mut warnings,
+        )?];
         let mut id = 1;
         while let Some(inner) = geometry.instanced_scene(id) {
-            scene_tables.push(MaterialTable::build(inner.clone(), &compile.search_path, &mut warnings)?);
+            scene_tables.push(MaterialTable::build(
+                inner.clone(),
+                &compile.search_path,
+                &mut warnings,
+            )?);
             id += 1;
         }
         let mut mesh_tables = Vec::new();
