@@ -107,6 +107,7 @@ impl Tracer {
                     irradiance: false,
                     clip: st.clip.clone(),
                     medium: st.medium.clone(),
+                    aft: f64::INFINITY,
                 };
                 let (v, _) = self.radiance(hit.spawn_ray(dir), &child, rng);
                 sum += v * scale;

@@ -4,8 +4,14 @@
 //! fastest (a bright window's edge, a small glowing patch).
 //!
 //! Allocation: each division's score is the spread of its four neighbours' brightness
-//! (wrapping around in azimuth); the `-as` samples (scaled by the ray's weight as `-ad` is)
-//! are shared out in proportion to the scores, rounded at random.
+//! (wrapping around in azimuth), standing in for its own variance; the `-as` samples (scaled
+//! by the ray's weight as `-ad` is) are shared out as RADIANCE's `ambsupersamp` converges
+//! to, Neyman's rule: a division's total samples in proportion to its standard deviation
+//! (the square root of the score, not the score: shares in proportion to variances pile the
+//! samples on a few divisions, and a noisy hemisphere, a photon-map furnace, say, then
+//! ends up with more per-point error than without `-as`), each score pulled halfway to the
+//! mean since a spread of three or four single samples is a poor estimate. Rounded at
+//! random.
 //!
 //! Unbiased by construction: a division is estimated by the mean of its first sample and
 //! its extra ones, which is unbiased as long as the number of extra samples does not
@@ -96,6 +102,7 @@ impl Tracer {
             irradiance: false,
             clip: st.clip.clone(),
             medium: st.medium.clone(),
+            aft: f64::INFINITY,
         };
         let (v, _) = self.radiance(hit.spawn_ray(dir), &child, rng);
         v * scale
@@ -137,35 +144,73 @@ fn spread(b: &[f64], k: usize, nt: usize, np: usize, skip: usize) -> f64 {
     (sum2 - sum * sum / n).max(0.0)
 }
 
-/// How many extra samples each division gets (see the module docs): about `extra` in all,
-/// in proportion to the spread of each division's neighbours, randomly rounded.
+/// Weight of the hemisphere's mean spread in a division's score: the spread of a few single
+/// samples is itself very noisy (a chi-square of two or three degrees of freedom), so each
+/// score is pulled halfway toward the mean. Measured on synthetic hemispheres (the tests):
+/// without it, pure noise gets uneven shares and 40 % more variance than uniform extras.
+const SHRINK: f64 = 0.5;
+
+/// How many extra samples each division gets (see the module docs): Neyman's allocation,
+/// each division's total samples (its first one included) in proportion to its estimated
+/// standard deviation, randomly rounded; about `extra` in all.
 pub(crate) fn allocate<R: Rng + ?Sized>(strata: &Strata, extra: usize, rng: &mut R) -> Vec<usize> {
     let (nt, np) = (strata.nt, strata.np);
+    let n = strata.values.len();
     let b: Vec<f64> = strata.values.iter().map(|v| v.bright()).collect();
     let none = usize::MAX;
-    let score: Vec<f64> = (0..b.len()).map(|k| spread(&b, k, nt, np, none)).collect();
-    let total: f64 = score.iter().sum();
-    let mut shares = vec![0usize; b.len()];
-    if !(total > 0.0 && total.is_finite()) {
+    let sigma: Vec<f64> = (0..n).map(|k| spread(&b, k, nt, np, none).sqrt()).collect();
+    let mut shares = vec![0usize; n];
+    let rows: Vec<f64> = sigma.chunks(np).map(|r| r.iter().sum()).collect();
+    if !rows.iter().any(|&r| r > 0.0) || !rows.iter().all(|r| r.is_finite()) {
         return shares;
     }
-    for k in 0..b.len() {
-        if score[k] <= 0.0 {
-            continue;
-        }
-        // The total as it would be without division k's own value, so that its share does
-        // not depend on it.
-        let mut without = total;
-        for m in neighbours(k, nt, np) {
-            without += spread(&b, m, nt, np, k) - score[m];
-        }
+    // Sums of whole rows above and below (`before[i]` = rows 0 .. i).
+    let mut before = vec![0.0; nt + 1];
+    let mut after = vec![0.0; nt + 1];
+    for i in 0..nt {
+        before[i + 1] = before[i] + rows[i];
+        after[nt - 1 - i] = after[nt - i] + rows[nt - 1 - i];
+    }
+    let budget = (n + extra) as f64;
+    for k in 0..n {
+        let without = total_without(&b, &sigma, &before, &after, k, nt, np);
         if without <= 0.0 {
             continue;
         }
-        let x = extra as f64 * score[k] / without;
-        shares[k] = (x + rng.gen::<f64>()) as usize;
+        let w = (1.0 - SHRINK) * sigma[k] + SHRINK * without / n as f64;
+        let x = budget * w / without - 1.0;
+        if x > 0.0 {
+            shares[k] = (x + rng.gen::<f64>()) as usize;
+        }
     }
     shares
+}
+
+/// The sum of every division's score as it would be without division `k`'s value. Only
+/// the rows next to `k` change; they are summed afresh and the others taken whole, so the
+/// result is the same floating-point number whatever `k`'s value (a running total minus
+/// `k`'s part would not be, and a division's share must not depend on its own value).
+fn total_without(
+    b: &[f64],
+    sigma: &[f64],
+    before: &[f64],
+    after: &[f64],
+    k: usize,
+    nt: usize,
+    np: usize,
+) -> f64 {
+    let i = k / np;
+    let (lo, hi) = (i.saturating_sub(1), (i + 1).min(nt - 1));
+    let mut sum = before[lo] + after[hi + 1];
+    let near: Vec<usize> = neighbours(k, nt, np).collect();
+    for m in lo * np..(hi + 1) * np {
+        sum += if near.contains(&m) {
+            spread(b, m, nt, np, k).sqrt()
+        } else {
+            sigma[m]
+        };
+    }
+    sum
 }
 
 #[cfg(test)]
@@ -264,5 +309,91 @@ mod tests {
         // fixed, so this is deterministic). At equal ray count, -ad 64 (80 divisions,
         // variance 0.60) does better still on this scene: see docs/render.md.
         assert!(v1 < v0, "variance with -as {v1} vs without {v0}");
+    }
+
+    /// The variance over `reps` hemispheres of the estimate with `extra` super-samples
+    /// allocated by `allocate`, or uniformly when `uniform`; and the mean rays per estimate.
+    fn hemisphere_variance(
+        sample: &dyn Fn(usize, &mut rand_pcg::Pcg64) -> f64,
+        extra: usize,
+        uniform: bool,
+        reps: usize,
+    ) -> (f64, f64) {
+        let (nt, np) = (3, 9);
+        let n = nt * np;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let (mut sum, mut sum2, mut rays) = (0.0, 0.0, 0usize);
+        for _ in 0..reps {
+            let values: Vec<Rgb> = (0..n).map(|k| Rgb::gray(sample(k, &mut rng))).collect();
+            let strata = Strata {
+                nt,
+                np,
+                values,
+                child_weight: 0.01,
+            };
+            let shares = if uniform {
+                (0..n)
+                    .map(|_| (extra as f64 / n as f64 + rng.gen::<f64>()) as usize)
+                    .collect()
+            } else {
+                allocate(&strata, extra, &mut rng)
+            };
+            let mut est = 0.0;
+            for k in 0..n {
+                let mut v = strata.values[k].r;
+                for _ in 0..shares[k] {
+                    v += sample(k, &mut rng);
+                }
+                est += v / (shares[k] + 1) as f64 / n as f64;
+                rays += shares[k] + 1;
+            }
+            sum += est;
+            sum2 += est * est;
+        }
+        let m = sum / reps as f64;
+        (
+            (sum2 / reps as f64 - m * m) * reps as f64 / (reps - 1) as f64,
+            rays as f64 / reps as f64,
+        )
+    }
+
+    #[test]
+    fn super_samples_on_noise_do_about_as_well_as_uniform_ones() {
+        // A furnace seen through a noisy estimate (photon-map gathers): every division the
+        // same mean, independent noise. Uniform extra samples are the best one can do, and
+        // equal more divisions at the same number of rays. The old allocation (shares in
+        // proportion to the spread) had 2.5 times their variance at -ad 32 -as 512 (a few
+        // pmapbench sensors 3-4 % off); ours is within 11 % of it (measured), held to 25 %
+        // (the variance estimates over 3000 hemispheres are good to about 5 %).
+        let noise = |_: usize, rng: &mut rand_pcg::Pcg64| 1.0 + 0.3 * (rng.gen::<f64>() - 0.5);
+        for extra in [53, 512] {
+            let (v, rays) = hemisphere_variance(&noise, extra, false, 3000);
+            let (vu, rays_u) = hemisphere_variance(&noise, extra, true, 3000);
+            assert!(
+                v <= 1.25 * vu * rays_u / rays.min(rays_u),
+                "-as {extra}: variance {v} ({rays} rays) vs uniform {vu} ({rays_u} rays)"
+            );
+        }
+    }
+
+    #[test]
+    fn super_samples_follow_an_edge_better_than_uniform_ones() {
+        // A bright quarter of the azimuth (10 against 1) whose edges cut two columns of
+        // divisions: their neighbours' spread finds them. Measured: variance 0.027 against
+        // 0.050 for uniform extras at -as 53 (Monte Carlo model of the hemisphere).
+        let window = |k: usize, rng: &mut rand_pcg::Pcg64| {
+            let phi = ((k % 9) as f64 + rng.gen::<f64>()) / 9.0;
+            if phi > 0.25 && phi < 0.5 {
+                10.0
+            } else {
+                1.0
+            }
+        };
+        let (v, rays) = hemisphere_variance(&window, 53, false, 3000);
+        let (vu, rays_u) = hemisphere_variance(&window, 53, true, 3000);
+        assert!(
+            v * rays < 0.8 * vu * rays_u,
+            "variance {v} ({rays} rays) vs uniform {vu} ({rays_u} rays)"
+        );
     }
 }

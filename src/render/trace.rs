@@ -53,6 +53,10 @@ pub(crate) struct RayState {
     pub clip: ClipSet,
     /// The participating medium the ray starts in (`medium.rs`).
     pub medium: MediumState,
+    /// How far the view's aft plane (`-va`) lies along the ray; infinite for none. Straight
+    /// continuations (transmitted, refracted, passing) keep the rest of it, as RADIANCE's
+    /// `rmax`, so the plane clips the whole straight path.
+    pub aft: f64,
 }
 
 impl RayState {
@@ -66,6 +70,7 @@ impl RayState {
             irradiance,
             clip: ClipSet::default(),
             medium: MediumState::global(medium),
+            aft: f64::INFINITY,
         }
     }
 }
@@ -213,7 +218,7 @@ impl Tracer {
 
     /// Radiance along `ray` and its effective length.
     pub(crate) fn radiance(&self, ray: Ray, st: &RayState, rng: &mut SampleRng) -> (Rgb, f64) {
-        self.radiance_within(ray, st, rng, f64::INFINITY)
+        self.radiance_within(ray, st, rng, st.aft)
     }
 
     /// [`Tracer::radiance`] seeing nothing beyond `aft` along the ray and the surfaces it
@@ -258,6 +263,12 @@ impl Tracer {
                 continue;
             }
             let frame = shading_frame(&hit, ray.dir);
+            // What is shaded here sees the rest of the aft distance beyond the hit.
+            let st_aft = aft.is_finite().then(|| RayState {
+                aft: aft - travelled - hit.t,
+                ..st.clone()
+            });
+            let st = st_aft.as_ref().unwrap_or(st);
             let plain_entry = self.world.material(hit.material);
             if let Some(e) = plain_entry {
                 if let Material::Mist(mist) = e.material {
@@ -465,6 +476,10 @@ impl Tracer {
                 irradiance: st.irradiance,
                 clip: st.clip.clone(),
                 medium: st.medium.after_surface(r.medium, &self.params.medium),
+                aft: match r.kind {
+                    SpawnKind::Transmitted | SpawnKind::Refracted => st.aft,
+                    _ => f64::INFINITY,
+                },
             };
             let (v, len) = self.radiance(hit.spawn_ray(r.dir), &child, rng);
             value += v * r.weight * scale;
