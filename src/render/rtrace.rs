@@ -7,7 +7,10 @@
 //! (`-fc`, value only). Rays are gathered into chunks of bounded size and each chunk is traced
 //! with rayon, so memory stays bounded and output order is the input order whatever the
 //! thread count. A zero direction writes an empty record and (as RADIANCE does) flushes the
-//! output; `-x`/`-y` set the flush interval and the number of records to read.
+//! output if anything was written since the last flush; `-x`/`-y` set the flush interval
+//! and the number of records to read. A flush writes the rays read so far at once, so a
+//! program feeding rays one at a time with `-x 1` (or zero directions) gets each answer
+//! before it sends the next.
 
 use super::tracer::{HitSummary, MirrorSplit, RayResult, RayTracer, TraceRequest};
 use crate::geom::Ray;
@@ -305,6 +308,9 @@ pub struct RtraceOptions {
     pub yres: u64,
     /// Rays traced per parallel batch.
     pub chunk: usize,
+    /// Flush after every record, as C's line-buffered standard output does on a terminal
+    /// (the binary sets it when its output is one).
+    pub flush_each: bool,
 }
 
 impl Default for RtraceOptions {
@@ -318,6 +324,7 @@ impl Default for RtraceOptions {
             xres: 0,
             yres: 0,
             chunk: DEFAULT_CHUNK,
+            flush_each: false,
         }
     }
 }
@@ -473,11 +480,15 @@ pub fn run(
         writeln!(output, "-Y {y} +X {x}").map_err(RtraceError::Write)?;
         output.flush().map_err(RtraceError::Write)?;
     }
-    // RADIANCE's flush bookkeeping: `expected` records in all (0: unlimited), and a
-    // countdown to the next flush (0: flush only on a zero direction).
+    // RADIANCE 6.1's flush bookkeeping (rtrace.c): `expected` records in all (0:
+    // unlimited); a countdown of traced rays to the next flush, every `-x` rays (`-x 1`:
+    // every ray), none while it is below zero (`-x 0`, or `-x` > 1 with `-y`); and a zero
+    // direction flushes whatever was written since the last flush, then restarts the
+    // countdown.
     let expected = if x > 1 { x * y } else { y };
-    let flush_every = if y > 0 && x > 1 { 0 } else { x };
-    let mut next_flush = flush_every as i64;
+    let restart = if y > 0 && x > 1 { 0 } else { x as i64 };
+    let mut next_flush = restart;
+    let mut unflushed = false;
     let mut remaining = expected;
 
     let mut reader = RayReader::new(input, opts.input);
@@ -488,10 +499,10 @@ pub fn run(
         let mut flush_now = false;
         if ray.direction.length_squared() == 0.0 {
             pending.push(Pending::Empty);
-            next_flush -= 1;
-            if next_flush <= 0 || expected == 0 {
+            if unflushed {
                 flush_now = true;
-                next_flush = flush_every as i64;
+                next_flush = restart;
+                unflushed = false;
             }
         } else {
             pending.push(Pending::Ray {
@@ -502,9 +513,12 @@ pub fn run(
             next_flush -= 1;
             if next_flush == 0 {
                 flush_now = true;
-                next_flush = flush_every as i64;
+                next_flush = x as i64;
+            } else {
+                unflushed = true;
             }
         }
+        flush_now |= opts.flush_each;
         stats.records += 1;
         let done = remaining > 0 && {
             remaining -= 1;

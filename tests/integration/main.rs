@@ -1,6 +1,7 @@
 //! Integration tests: the command-line programs run on small scenes, as a user would.
 //! (Registered as a test of the `radphoton-tools` package so the binaries are at hand.)
 
+mod aft_and_flush;
 mod bias;
 mod brdf_materials;
 mod common;

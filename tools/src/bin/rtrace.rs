@@ -85,6 +85,8 @@ fn body() -> Result<()> {
         .num_threads(o.render.threads)
         .build()
         .context("cannot start worker threads")?;
+    // A terminal gets each result as it is computed (C's line buffering there).
+    o.trace.flush_each = io::IsTerminal::is_terminal(&io::stdout());
     let input = BufReader::with_capacity(1 << 16, io::stdin());
     pool.install(|| rtrace::run(tracer.as_ref(), &o.trace, input, &mut out))?;
     out.flush().context("write error")?;
