@@ -120,7 +120,10 @@ impl MaterialTable {
                     }
                     t.compiled.insert(target, mat);
                 }
-                Err(e @ MaterialError::NotYetSupported { .. }) => {
+                Err(
+                    e @ (MaterialError::NotYetSupported { .. }
+                    | MaterialError::FunctionUnsupported { .. }),
+                ) => {
                     // Surfaces of unsupported materials (mist, BSDFs, ...) let rays through.
                     if !quiet {
                         warnings.push(format!("{e}: its surfaces are left out"));

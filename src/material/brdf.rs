@@ -134,6 +134,14 @@ pub(super) fn label(prim: &Primitive) -> String {
     format!("{} \"{}\"", prim.kind, prim.name)
 }
 
+/// An expression or name that does not resolve: not fatal (see [`MaterialError`]).
+pub(super) fn name_error(prim: &Primitive, e: impl std::fmt::Display) -> MaterialError {
+    MaterialError::FunctionUnsupported {
+        prim: super::PrimLabel::of(prim),
+        message: e.to_string(),
+    }
+}
+
 pub(super) fn code_error(prim: &Primitive, e: impl std::fmt::Display) -> MaterialError {
     MaterialError::Function {
         prim: super::PrimLabel::of(prim),
@@ -191,12 +199,12 @@ impl BrdfFunc {
             }
             let code = BrdfCode::compile(search, &strings[2], strings, 3 + nd, r, label(prim))
                 .map_err(|e| code_error(prim, e))?;
-            let func = code.handle(&strings[0]).map_err(|e| code_error(prim, e))?;
+            let func = code.handle(&strings[0]).map_err(|e| name_error(prim, e))?;
             let coords = strings[3..3 + nd]
                 .iter()
                 .map(|s| code.handle(s))
                 .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| code_error(prim, e))?;
+                .map_err(|e| name_error(prim, e))?;
             Compiled {
                 code,
                 value: ValueFn::Data {
@@ -209,7 +217,7 @@ impl BrdfFunc {
         } else {
             let code = BrdfCode::compile(search, &strings[1], strings, 2, r, label(prim))
                 .map_err(|e| code_error(prim, e))?;
-            let func = code.handle(&strings[0]).map_err(|e| code_error(prim, e))?;
+            let func = code.handle(&strings[0]).map_err(|e| name_error(prim, e))?;
             Compiled {
                 code,
                 value: ValueFn::Func(func),

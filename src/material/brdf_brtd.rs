@@ -18,7 +18,9 @@
 use std::path::PathBuf;
 
 use super::args::ArgCheck;
-use super::brdf::{code_error, label, BrdfFunc, BrdfKind, BrdfShade, Channel, Compiled, ValueFn};
+use super::brdf::{
+    code_error, label, name_error, BrdfFunc, BrdfKind, BrdfShade, Channel, Compiled, ValueFn,
+};
 use super::brdf_program::{errors, with_evaluator, BrdfCode, HitVars};
 use super::color::Rgb;
 use super::frame::{ShadingFrame, FTINY};
@@ -38,7 +40,7 @@ pub(super) fn parse(prim: &Primitive, search: &[PathBuf]) -> Result<BrdfFunc, Ma
     let r = check.reals(&[n.max(9)])?;
     let code =
         BrdfCode::compile(search, &s[9], s, 10, r, label(prim)).map_err(|e| code_error(prim, e))?;
-    let handle = |t: &str| code.handle(t).map_err(|e| code_error(prim, e));
+    let handle = |t: &str| code.handle(t).map_err(|e| name_error(prim, e));
     let mut coefficients: Vec<Handle> = Vec::with_capacity(6);
     for t in &s[..6] {
         coefficients.push(handle(t)?);

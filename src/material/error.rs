@@ -41,6 +41,10 @@ pub enum MaterialError {
     /// A programmable material's function or data file cannot be loaded or compiled.
     #[error("{prim}: {message}")]
     Function { prim: PrimLabel, message: String },
+    /// A programmable material's expression names something we do not define (such as
+    /// RADIANCE's BSDF-frame variables `Idx` and `Ldx()`): its surfaces are left out.
+    #[error("{prim}: {message}: not yet supported")]
+    FunctionUnsupported { prim: PrimLabel, message: String },
     /// The primitive is a surface, pattern, texture or mixture, not a material.
     #[error("{prim}: not a material (it is a {class})")]
     NotAMaterial {

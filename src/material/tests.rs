@@ -762,6 +762,7 @@ fn argument_errors_name_the_primitive() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("not a finite number"), "{e}");
+    // The programmable materials (brdf.rs) want their string arguments.
     for kind in [
         PrimType::PlasFunc,
         PrimType::MetFunc,
@@ -770,6 +771,14 @@ fn argument_errors_name_the_primitive() {
         PrimType::PlasData,
         PrimType::MetData,
         PrimType::TransData,
+    ] {
+        let e = parse(kind, &[], &[]).unwrap_err().to_string();
+        assert!(
+            e.contains("0 string arguments") && e.contains(kind.name()),
+            "{e}"
+        );
+    }
+    for kind in [
         PrimType::Bsdf,
         PrimType::ABsdf,
         PrimType::Ashik2,

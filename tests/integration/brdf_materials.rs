@@ -237,3 +237,35 @@ fn mkpmap_refuses_programmable_materials() {
 fn run(dir: &Path, args: &[&str]) -> std::process::Output {
     run_tool(MKPMAP, args, dir)
 }
+
+#[test]
+fn unresolved_names_leave_the_surface_out_and_missing_files_are_errors() {
+    // RADIANCE's BSDF-frame functions (Ldx ..) are not defined: the surface is left out
+    // with a warning, so the sun shows straight through where the floor was.
+    let cal = "bsdf(lx, ly, lz, om) = Ldx(lx, ly, lz);\n";
+    let (dir, _) = scene_octree(&scene(
+        "void plasfunc m 2 bsdf frame.cal 0 4 .5 .5 .5 .1",
+        false,
+    ));
+    std::fs::write(dir.path().join("frame.cal"), cal).unwrap();
+    let out = run_tool_with_input(RTRACE, &["-h", "scene.oct"], DOWN.as_bytes(), dir.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not yet supported") && err.contains("Ldx"),
+        "{err}"
+    );
+    // A function file that does not exist stops the program, naming it.
+    let (dir, _) = scene_octree(&scene(
+        "void plasfunc m 2 refl nosuch.cal 0 4 .5 .5 .5 .1",
+        false,
+    ));
+    let out = run_tool_with_input(RTRACE, &["-h", "scene.oct"], DOWN.as_bytes(), dir.path());
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("nosuch.cal"), "{err}");
+}
