@@ -30,7 +30,7 @@ use std::sync::Arc;
 use glam::DVec3;
 
 use super::args::ArgCheck;
-use super::brdf_program::{errors, load_data, with_evaluator, BrdfCode, HitVars, Point};
+use super::brdf_program::{errors, load_data, with_evaluator, BrdfCode, CodeError, HitVars, Point};
 use super::color::Rgb;
 use super::frame::{ShadingFrame, FTINY};
 use super::scatter::{AmbientLobe, ShadeParams, SpecularRay};
@@ -134,18 +134,29 @@ pub(super) fn label(prim: &Primitive) -> String {
     format!("{} \"{}\"", prim.kind, prim.name)
 }
 
-/// An expression or name that does not resolve: not fatal (see [`MaterialError`]).
+/// An expression or name that does not resolve: the surfaces are left out (see
+/// [`MaterialError::FunctionUnsupported`]).
 pub(super) fn name_error(prim: &Primitive, e: impl std::fmt::Display) -> MaterialError {
     MaterialError::FunctionUnsupported {
         prim: super::PrimLabel::of(prim),
-        message: e.to_string(),
+        message: format!("{e} (not yet supported)"),
     }
 }
 
-pub(super) fn code_error(prim: &Primitive, e: impl std::fmt::Display) -> MaterialError {
-    MaterialError::Function {
-        prim: super::PrimLabel::of(prim),
-        message: e.to_string(),
+/// A function or data file that cannot be used. A missing file leaves the surfaces out
+/// with a warning (RADIANCE stops; the peer suite's copy lacks some data files); a file
+/// that does not parse is an error.
+pub(super) fn code_error(prim: &Primitive, e: CodeError) -> MaterialError {
+    let prim = super::PrimLabel::of(prim);
+    match e {
+        CodeError::NotFound(_) => MaterialError::FunctionUnsupported {
+            prim,
+            message: e.to_string(),
+        },
+        e => MaterialError::Function {
+            prim,
+            message: e.to_string(),
+        },
     }
 }
 

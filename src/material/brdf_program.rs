@@ -128,6 +128,12 @@ impl BrdfCode {
 
     /// A handle for a string argument: a name defined in the file, or an expression.
     pub fn handle(&self, text: &str) -> Result<Handle, CodeError> {
+        // A defined name that uses something undefined says so (rather than failing
+        // again as an expression).
+        if let Err(e @ crate::func::LoadError::Undefined { .. }) = self.prog.lookup(text, self.ctx)
+        {
+            return Err(e.into());
+        }
         Ok(self.prog.name_or_expression(text, self.ctx, &self.label)?)
     }
 

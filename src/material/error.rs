@@ -42,8 +42,9 @@ pub enum MaterialError {
     #[error("{prim}: {message}")]
     Function { prim: PrimLabel, message: String },
     /// A programmable material's expression names something we do not define (such as
-    /// RADIANCE's BSDF-frame variables `Idx` and `Ldx()`): its surfaces are left out.
-    #[error("{prim}: {message}: not yet supported")]
+    /// RADIANCE's BSDF-frame variables `Idx` and `Ldx()`), or its file is missing: its
+    /// surfaces are left out.
+    #[error("{prim}: {message}")]
     FunctionUnsupported { prim: PrimLabel, message: String },
     /// The primitive is a surface, pattern, texture or mixture, not a material.
     #[error("{prim}: not a material (it is a {class})")]
