@@ -357,7 +357,7 @@ impl BrdfShade {
             _ => false,
         };
         if coloured {
-            value = value * self.mcolor;
+            value *= self.mcolor;
         }
         out + value * (ldot.abs() * omega * spec)
     }

@@ -119,6 +119,8 @@ pub enum Material {
 }
 
 /// A hit prepared for the renderer, or what to do instead of shading.
+// Built per hit on the stack and used at once: boxing the larger shades would allocate.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shade {
     /// Continue the ray as if the surface were not there (invisible back face, void alternate).

@@ -203,11 +203,11 @@ fn total_without(
     let (lo, hi) = (i.saturating_sub(1), (i + 1).min(nt - 1));
     let mut sum = before[lo] + after[hi + 1];
     let near: Vec<usize> = neighbours(k, nt, np).collect();
-    for m in lo * np..(hi + 1) * np {
+    for (m, &s) in sigma.iter().enumerate().take((hi + 1) * np).skip(lo * np) {
         sum += if near.contains(&m) {
             spread(b, m, nt, np, k).sqrt()
         } else {
-            sigma[m]
+            s
         };
     }
     sum
@@ -339,13 +339,13 @@ mod tests {
                 allocate(&strata, extra, &mut rng)
             };
             let mut est = 0.0;
-            for k in 0..n {
+            for (k, &share) in shares.iter().enumerate() {
                 let mut v = strata.values[k].r;
-                for _ in 0..shares[k] {
+                for _ in 0..share {
                     v += sample(k, &mut rng);
                 }
-                est += v / (shares[k] + 1) as f64 / n as f64;
-                rays += shares[k] + 1;
+                est += v / (share + 1) as f64 / n as f64;
+                rays += share + 1;
             }
             sum += est;
             sum2 += est * est;
