@@ -224,6 +224,7 @@ impl Tracer {
                     irradiance: false,
                     clip: st.clip.clone(),
                     medium: st.medium.clone(),
+                    aft: f64::INFINITY,
                 };
                 let (v, length) = self.radiance(hit.spawn_ray(dir), &child, rng);
                 strata.values[i * np + j] = v * scale;

@@ -2,7 +2,9 @@
 //! (Registered as a test of the `radphoton-tools` package so the binaries are at hand.)
 
 mod common;
+mod aft_and_flush;
 mod bias;
+mod brdf_materials;
 mod caustic_analytic;
 mod contribution_maps;
 mod direct_maps;
