@@ -6,8 +6,9 @@
 //! as in RADIANCE.
 
 use super::estimate::Gatherer;
-use super::options::{MapRole, PhotonOptions, DEFAULT_BANDWIDTH};
+use super::options::{PhotonOptions, DEFAULT_BANDWIDTH};
 use super::stats::GatherStats;
+use super::volume::VolumeGatherer;
 use radphoton_storage::{CacheOptions, MapKind, PhotonMap};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -55,6 +56,8 @@ pub struct PhotonMaps {
     global: Option<Gatherer>,
     precomputed: Option<Gatherer>,
     caustic: Option<Gatherer>,
+    /// `-apv`: in-scattering in media (`super::volume`).
+    volume: Option<VolumeGatherer>,
     /// The first query error (reported after the render: a lookup cannot fail the ray).
     failure: Mutex<Option<radphoton_storage::Error>>,
 }
@@ -74,6 +77,7 @@ impl PhotonMaps {
             global: None,
             precomputed: None,
             caustic: None,
+            volume: None,
             failure: Mutex::new(None),
         };
         let mut warnings = Vec::new();
@@ -84,14 +88,6 @@ impl PhotonMaps {
             budget_bytes: opts.cache.budget_bytes(),
         };
         for spec in &opts.maps {
-            if spec.role == MapRole::Volume {
-                // Before opening: no volume map gathers yet, whatever the file holds.
-                return Err(GatherError::Unsupported {
-                    option: spec.option.clone(),
-                    path: spec.path.clone(),
-                    kind: "volume",
-                });
-            }
             let map = PhotonMap::open(&spec.path, cache).map_err(|source| GatherError::Open {
                 option: spec.option.clone(),
                 source,
@@ -113,7 +109,6 @@ impl PhotonMaps {
                 kind,
             };
             match kind {
-                MapKind::Volume => return Err(unsupported("volume")),
                 MapKind::Direct => return Err(unsupported("direct")),
                 MapKind::Contribution => return Err(unsupported("contribution")),
                 _ => {}
@@ -174,6 +169,23 @@ impl PhotonMaps {
                     spec.path.display()
                 ));
             }
+            if kind == MapKind::Volume {
+                if maps.volume.is_some() {
+                    warnings.push(format!(
+                        "{} {}: replaces the volume photon map given before",
+                        spec.option,
+                        spec.path.display()
+                    ));
+                }
+                maps.volume = Some(VolumeGatherer::new(
+                    map,
+                    min,
+                    max,
+                    max_radius,
+                    opts.volume_threshold,
+                ));
+                continue;
+            }
             let threshold = match kind {
                 MapKind::Caustic => opts.caustic_threshold,
                 _ => opts.global_threshold,
@@ -204,6 +216,20 @@ impl PhotonMaps {
 
     pub fn has_caustic(&self) -> bool {
         self.caustic.is_some()
+    }
+
+    /// A volume map is loaded (media in-scattering comes from it, `render::medium`).
+    pub fn has_volume(&self) -> bool {
+        self.volume.is_some()
+    }
+
+    /// The volume photons' in-scattering density at `point` for a view ray along
+    /// `view_dir` in a medium of eccentricity `g` (times the albedo: radiance per unit
+    /// length; see `super::volume`); zero without a volume map.
+    pub fn volume_inscatter(&self, point: glam::DVec3, view_dir: glam::DVec3, g: f64) -> [f64; 3] {
+        self.volume
+            .as_ref()
+            .map_or([0.0; 3], |v| self.checked(v.inscatter(point, view_dir, g)))
     }
 
     /// The global irradiance (W/m^2, RGB) at `pos` on a surface facing `normal`: from the
@@ -242,11 +268,13 @@ impl PhotonMaps {
 
     /// Each loaded map's kind and statistics so far.
     pub fn statistics(&self) -> Vec<(&'static str, GatherStats)> {
-        [&self.global, &self.precomputed, &self.caustic]
+        let mut all: Vec<_> = [&self.global, &self.precomputed, &self.caustic]
             .into_iter()
             .flatten()
             .map(|g| (g.kind().name(), g.stats()))
-            .collect()
+            .collect();
+        all.extend(self.volume.as_ref().map(|v| (MapKind::Volume.name(), v.stats())));
+        all
     }
 
     /// The `-t` lines: one per map, and one per compressed map's block cache.
@@ -265,6 +293,9 @@ impl PhotonMaps {
                     c.resident_bytes as f64 / (1 << 20) as f64
                 ));
             }
+        }
+        if let Some(v) = &self.volume {
+            lines.push(v.stats().line(MapKind::Volume.name()));
         }
         lines
     }

@@ -173,7 +173,7 @@ impl<'w> PathTracer<'w> {
                             if self.max_distance > 0.0 && travelled > self.max_distance {
                                 return PathEnd::TooFar;
                             }
-                            if volume::stores(m) && self.wants[Slot::Volume as usize] {
+                            if volume::stores(m, bounces) && self.wants[Slot::Volume as usize] {
                                 deposit(Deposit {
                                     slot: Slot::Volume,
                                     pos,

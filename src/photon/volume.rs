@@ -1,9 +1,11 @@
 //! Photons in participating media (RADIANCE's `photonParticipate`): inside the global medium
 //! (`mkpmap -me -ma -mg`) or a `mist`, a photon flies a free path drawn from the mean
 //! extinction, `d = -ln(u) / mean(sigma_t)`. If that ends before the next surface, the photon
-//! interacts there: it is stored as a volume photon (position, *incident* direction, flux;
-//! whenever the albedo is not zero, so first interactions carry the direct in-scattering),
-//! survives Russian roulette with the mean albedo, takes the albedo's colour normalised to
+//! interacts there: it is stored as a volume photon (position, *incident* direction, flux)
+//! when the albedo is not zero and the photon has scattered before (at a surface or in the
+//! medium: RADIANCE's `rlvl > 0`; the first interaction of a photon straight from its
+//! source is the single scattering the renderer computes from the sources, so storing it
+//! would count it twice), survives Russian roulette with the mean albedo, takes the albedo's colour normalised to
 //! mean one, and leaves in a direction drawn from the Henyey-Greenstein phase function.
 //! Along every flight its colour is tinted by `exp(-sigma_t d)` normalised to mean one (the
 //! free-path sampling accounts for the magnitude), so flux is conserved on average.
@@ -153,9 +155,10 @@ pub fn interact<R: Rng + ?Sized>(
     ))
 }
 
-/// Whether interactions store photons here (a scattering medium).
-pub fn stores(medium: &MediumState) -> bool {
-    medium.albedo.avg() > FTINY
+/// Whether an interaction stores a photon: in a scattering medium, after at least one
+/// earlier scattering event (`bounces`, surface or volume) of the photon's path.
+pub fn stores(medium: &MediumState, bounces: u64) -> bool {
+    bounces > 0 && medium.albedo.avg() > FTINY
 }
 
 /// A direction scattered from `dir` with the Henyey-Greenstein distribution of
@@ -261,10 +264,10 @@ mod tests {
     #[test]
     fn energy_balance_in_an_unbounded_medium() {
         // A photon in an unbounded medium of albedo a interacts 1/(1-a) times on average and
-        // every interaction stores its (unit-mean) flux, so stored flux per emitted photon
-        // is 1/(1-a): the medium absorbs (1-a) of that, all that was emitted. 50000 walks:
-        // the count's standard deviation per walk is sqrt(a)/(1-a), so the standard error
-        // is below 0.01 for a = 0.6; tolerance 0.04.
+        // every interaction but the first stores its (unit-mean) flux, so stored flux per
+        // emitted photon is 1/(1-a) - 1 = a/(1-a). 50000 walks: the count's standard
+        // deviation per walk is below sqrt(a)/(1-a), so the standard error is below 0.01 for
+        // a = 0.6; tolerance 0.04.
         for (albedo, g) in [(0.6, 0.0), (0.3, 0.8)] {
             let m = medium(1.0, albedo, g);
             let b = Aabb {
@@ -277,24 +280,26 @@ mod tests {
             for _ in 0..n {
                 let mut ray = Ray::new(DVec3::ZERO, DVec3::Z);
                 let mut flux = Rgb::WHITE;
+                let mut bounces = 0;
                 loop {
                     let Flight::Interacts { pos, .. } =
                         fly(&m, &ray, f64::INFINITY, &b, &mut flux, &mut rng)
                     else {
                         unreachable!("unbounded medium")
                     };
-                    if stores(&m) {
+                    if stores(&m, bounces) {
                         stored += flux.avg();
                     }
                     match interact(&m, ray.dir, &mut flux, &mut rng) {
                         Interaction::Absorbed => break,
                         Interaction::Scattered(d) => ray = Ray::new(pos, d),
                     }
+                    bounces += 1;
                 }
             }
             let per = stored / n as f64;
             assert!(
-                (per - 1.0 / (1.0 - albedo)).abs() < 0.04,
+                (per - albedo / (1.0 - albedo)).abs() < 0.04,
                 "a {albedo}: {per}"
             );
         }

@@ -215,6 +215,27 @@ pub fn mist_sources(world: &World, mist: &Mist) -> Vec<usize> {
     out
 }
 
+/// How far from `origin` along `dir` the ray leaves `bounds` (0 when it misses them).
+fn exit_distance(bounds: &crate::accel::Aabb, origin: DVec3, dir: DVec3) -> f64 {
+    let mut far = f64::INFINITY;
+    for a in 0..3 {
+        let (o, d) = (origin[a], dir[a]);
+        if d.abs() <= 1e-300 {
+            if o < bounds.min[a] || o > bounds.max[a] {
+                return 0.0;
+            }
+            continue;
+        }
+        let t = ((if d > 0.0 { bounds.max[a] } else { bounds.min[a] }) - o) / d;
+        far = far.min(t);
+    }
+    if far.is_finite() {
+        far.max(0.0)
+    } else {
+        0.0
+    }
+}
+
 /// One straight stretch of a ray through one medium.
 #[derive(Clone, Debug)]
 pub(crate) struct Segment {
@@ -312,9 +333,48 @@ impl Tracer {
         if m.albedo.max() <= FTINY {
             return v;
         }
-        let av = self.params().ambient.value;
-        v += m.albedo * Rgb::new(av[0], av[1], av[2]) * (Rgb::WHITE - t);
+        match self.photon_maps().filter(|p| p.has_volume()) {
+            // The photons replace the -av term (RADIANCE's rayparticipate does the same).
+            Some(maps) => v += self.photon_scattering(seg, maps, rng),
+            None => {
+                let av = self.params().ambient.value;
+                v += m.albedo * Rgb::new(av[0], av[1], av[2]) * (Rgb::WHITE - t);
+            }
+        }
         v + self.source_scattering(seg, rng)
+    }
+
+    /// In-scattering into `seg` from the volume photons (`gather::volume`): the same
+    /// stratified points as source scattering (`-ms`), each `T(t) albedo estimate d / n`.
+    /// A segment leaving the scene is cut where it leaves the scene's bounds (no photon is
+    /// stored beyond them).
+    fn photon_scattering(
+        &self,
+        seg: &Segment,
+        maps: &crate::gather::PhotonMaps,
+        rng: &mut SampleRng,
+    ) -> Rgb {
+        let m = &seg.medium;
+        let length = if seg.length.is_finite() {
+            seg.length
+        } else {
+            exit_distance(&self.world().geometry.bounds(), seg.origin, seg.dir)
+        };
+        if length <= 0.0 {
+            return Rgb::BLACK;
+        }
+        let n = scatter_sample_count(length, self.params().medium.sampling_distance);
+        let mut out = Rgb::BLACK;
+        for j in 0..n {
+            let t = length * (j as f64 + rng.gen::<f64>()) / n as f64;
+            let reach = m.transmittance(t);
+            if reach.avg() <= FTINY {
+                break;
+            }
+            let e = maps.volume_inscatter(seg.origin + seg.dir * t, seg.dir, m.eccentricity);
+            out += Rgb::new(e[0], e[1], e[2]) * m.albedo * reach * (length / n as f64);
+        }
+        out
     }
 
     /// Single scattering into `seg` from its medium's sources.

@@ -470,12 +470,12 @@ fn map_errors_name_the_file_and_stop_before_rendering() {
         !o.status.success() && e.contains("g.gpm") && e.contains("global") && e.contains("caustic"),
         "{e}"
     );
-    // Volume maps.
+    // A global map given as a volume one.
     let o = trace(&["-apv", "g.gpm", "50"]);
+    let e = stderr(&o);
     assert!(
-        !o.status.success() && stderr(&o).contains("not yet supported"),
-        "{}",
-        stderr(&o)
+        !o.status.success() && e.contains("global") && e.contains("volume"),
+        "{e}"
     );
     // A map older than the octree: a warning, and the render goes on.
     let oct = std::fs::File::options()

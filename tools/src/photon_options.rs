@@ -1,7 +1,7 @@
 //! The photon gathering options of `rpict` and `rtrace`, both the photon map manual's
 //! spellings and the current man pages': `-apg file n`, `-apgb file min max`, `-apgt
 //! thresh`, `-app file [n]`, `-apc file n`, `-apcb file min max`, `-apct thresh`, `-apv`,
-//! `-apvb`, `-apvt` (volume maps: refused when opened), `-ap file [bwidth1 [bwidth2]]`
+//! `-apvb`, `-apvt` (volume maps, `radphoton::gather::volume`), `-ap file [bwidth1 [bwidth2]]`
 //! (the type read from the file), `-ac pagesize` and `-aC cachesize` (photons, with `k`/`m`
 //! suffixes as RADIANCE; or bytes with a `kb`/`mb`/`gb` suffix, binary units).
 //! `-am` (maximum search radius) is a plain rendering option.
