@@ -335,7 +335,10 @@ impl Tracer {
         }
         match self.photon_maps().filter(|p| p.has_volume()) {
             // The photons replace the -av term (RADIANCE's rayparticipate does the same).
-            Some(maps) => v += self.photon_scattering(seg, maps, rng),
+            // Their points reuse the source scattering's jitter (a copy of the generator,
+            // as RADIANCE looks up at srcscatter's points), so loading a volume map leaves
+            // every other random choice of the render as it was.
+            Some(maps) => v += self.photon_scattering(seg, maps, &mut rng.clone()),
             None => {
                 let av = self.params().ambient.value;
                 v += m.albedo * Rgb::new(av[0], av[1], av[2]) * (Rgb::WHITE - t);

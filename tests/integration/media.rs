@@ -187,42 +187,63 @@ fn single_scattering_matches_the_integral() {
 
 /// A spotlight pointing down through a mist cylinder around its beam, viewed from the
 /// side: the beam's pixels are brighter than the mist beside it.
+const SPOTLIGHT_SCENE: &str = "void spotlight spot 0 0 7 500 500 500 20 0 0 -1\n\
+     spot ring lamp 0 0 8 0 0 4 0 0 -1 0 .1\n\
+     void mist beam 1 lamp 0 0\n\
+     beam cylinder beamvol 0 0 7 0 0 4.01 0 0 -0.5 1.2\n\
+     beam ring beamtop 0 0 8 0 0 4.01 0 0 1 0 1.2\n\
+     beam ring beambot 0 0 8 0 0 -0.5 0 0 -1 0 1.2\n\
+     void plastic black 0 0 5 0 0 0 0 0\n\
+     black polygon floor 0 0 12 -10 -10 -1 10 -10 -1 10 10 -1 -10 10 -1\n";
+
+/// rpict of the spotlight scene from the side, 24x24, with `extra` options: the beam's
+/// green value at the centre and the largest beside it.
+fn spotlight_picture(dir: &Path, oct: &Path, extra: &[&str]) -> (f32, f32) {
+    let mut args = vec![
+        "-vtv", "-vp", "0", "-8", "2", "-vd", "0", "1", "0", "-vh", "40", "-vv", "40", "-x", "24",
+        "-y", "24", "-ab", "0", "-me", ".05", ".05", ".05", "-ma", "1", "1", "1", "-ms", ".3",
+        "-o", "out.hdr",
+    ];
+    args.extend(extra);
+    args.push(oct.to_str().unwrap());
+    let out = run_tool(RPICT, &args, dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let pic = Picture::read(dir.join("out.hdr")).unwrap();
+    let (w, h) = (pic.width, pic.height);
+    assert!(pic
+        .pixels
+        .iter()
+        .all(|p| p.iter().all(|c| c.is_finite() && *c >= 0.0)));
+    // The beam is the middle columns; the sides see only mist without a source.
+    let mid_row = h / 2;
+    let centre = pic.pixel(w / 2, mid_row)[1];
+    let side = pic.pixel(1, mid_row)[1].max(pic.pixel(w - 2, mid_row)[1]);
+    (centre, side)
+}
+
 #[test]
 fn spotlight_beam_shows_in_rpict() {
-    let mut scene = String::from(
-        "void spotlight spot 0 0 7 500 500 500 20 0 0 -1\n\
-         spot ring lamp 0 0 8 0 0 4 0 0 -1 0 .1\n\
-         void mist beam 1 lamp 0 0\n\
-         beam cylinder beamvol 0 0 7 0 0 4.01 0 0 -0.5 1.2\n\
-         beam ring beamtop 0 0 8 0 0 4.01 0 0 1 0 1.2\n\
-         beam ring beambot 0 0 8 0 0 -0.5 0 0 -1 0 1.2\n\
-         void plastic black 0 0 5 0 0 0 0 0\n\
-         black polygon floor 0 0 12 -10 -10 -1 10 -10 -1 10 10 -1 -10 10 -1\n",
+    let (dir, oct) = octree(SPOTLIGHT_SCENE);
+    let (centre, side) = spotlight_picture(dir.path(), &oct, &[]);
+    assert!(
+        centre > 0.0 && centre > 20.0 * side.max(1e-9),
+        "beam {centre}, beside {side}"
     );
-    scene += "";
-    let (dir, oct) = octree(&scene);
+}
+
+/// The same beam with volume photons: the photons add the light scattered more than once
+/// (and in the global medium beside the beam, which has no scattering sources), so the
+/// sides are lit now and the beam stays the brightest part.
+#[test]
+fn spotlight_beam_renders_with_volume_photons() {
+    let (dir, oct) = octree(SPOTLIGHT_SCENE);
     let out = run_tool(
-        RPICT,
+        MKPMAP,
         &[
-            "-vtv",
-            "-vp",
-            "0",
-            "-8",
-            "2",
-            "-vd",
-            "0",
-            "1",
-            "0",
-            "-vh",
-            "40",
-            "-vv",
-            "40",
-            "-x",
-            "24",
-            "-y",
-            "24",
-            "-ab",
-            "0",
             "-me",
             ".05",
             ".05",
@@ -231,10 +252,9 @@ fn spotlight_beam_shows_in_rpict() {
             "1",
             "1",
             "1",
-            "-ms",
-            ".3",
-            "-o",
-            "out.hdr",
+            "-apv",
+            "v.pm",
+            "20k",
             oct.to_str().unwrap(),
         ],
         dir.path(),
@@ -244,15 +264,12 @@ fn spotlight_beam_shows_in_rpict() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let pic = Picture::read(dir.path().join("out.hdr")).unwrap();
-    let (w, h) = (pic.width, pic.height);
-    // The beam is the middle columns; the sides see only mist without a source.
-    let mid_row = h / 2;
-    let centre = pic.pixel(w / 2, mid_row)[1];
-    let side = pic.pixel(1, mid_row)[1].max(pic.pixel(w - 2, mid_row)[1]);
+    let (plain, plain_side) = spotlight_picture(dir.path(), &oct, &[]);
+    let (centre, side) = spotlight_picture(dir.path(), &oct, &["-apv", "v.pm", "50"]);
+    eprintln!("beam {centre} (without photons {plain}), beside {side} (without {plain_side})");
     assert!(
-        centre > 0.0 && centre > 20.0 * side.max(1e-9),
-        "beam {centre}, beside {side}"
+        side > 0.0 && side > 10.0 * plain_side && centre > 5.0 * side && centre >= plain,
+        "beam {centre} (without photons {plain}), beside {side} (without {plain_side})"
     );
 }
 
@@ -377,8 +394,9 @@ fn volume_photons(path: &Path) -> Vec<radphoton_storage::Photon> {
 }
 
 /// A sphere light inside a mist cube 20 mean free paths from its black walls: every photon
-/// interacts 1/(1 - albedo) times on average before the medium absorbs it, so the stored
-/// flux is the source's flux over (1 - albedo), and the medium absorbs all of it.
+/// interacts 1/(1 - albedo) times on average before the medium absorbs it, and all but the
+/// first interaction (single scattering, the renderer's) store it, so the stored flux is
+/// the source's flux times albedo / (1 - albedo).
 #[test]
 fn volume_photons_balance_energy_in_a_closed_medium() {
     let (radius, le, albedo) = (0.05f64, 100.0f64, 0.5f64);
@@ -416,9 +434,9 @@ fn volume_photons_balance_energy_in_a_closed_medium() {
         .all(|p| p.pos.iter().all(|c| c.abs() <= 20.0)));
     let stored: f64 = photons.iter().map(|p| p.flux[1] as f64).sum();
     let source = le * std::f64::consts::PI * 4.0 * std::f64::consts::PI * radius * radius;
-    // About 10000 emissions each storing 2 on average with standard deviation
-    // sqrt(a)/(1-a) = 1.4: standard error 0.7 %; tolerance 4 %.
-    let expect = source / (1.0 - albedo);
+    // About 20000 emissions each storing 1 on average with standard deviation
+    // sqrt(a)/(1-a) = 1.4: standard error 1 %; tolerance 4 %.
+    let expect = source * albedo / (1.0 - albedo);
     assert!(
         (stored / expect - 1.0).abs() < 0.04,
         "stored {stored} vs {expect}"
@@ -465,4 +483,152 @@ fn volume_maps_need_a_medium_and_the_global_medium_serves() {
     assert!(g
         .iter()
         .all(|p| p.flags & radphoton_storage::PhotonFlags::VOLUME == 0));
+}
+
+/// A small, self-contained generator for the test's own reference walk (splitmix64), so the
+/// reference shares no code with mkpmap.
+struct Walker(u64);
+
+impl Walker {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn sphere(&mut self) -> [f64; 3] {
+        let z = 2.0 * self.next() - 1.0;
+        let p = 2.0 * std::f64::consts::PI * self.next();
+        let s = (1.0 - z * z).max(0.0).sqrt();
+        [s * p.cos(), s * p.sin(), z]
+    }
+}
+
+/// `sigma_t` times the fluence of photons that have scattered at least once, in radial
+/// shells of width `dr` around a sphere light of radius `radius` and flux `flux` at the
+/// origin, in an isotropic medium of extinction 1 and albedo `albedo` filling the cube
+/// |x|, |y|, |z| < `half` (black beyond): the collision estimator over `walks` random walks.
+fn multiple_scatter_density(
+    walks: usize,
+    radius: f64,
+    flux: f64,
+    albedo: f64,
+    half: f64,
+    dr: f64,
+) -> Vec<f64> {
+    let bins = (2.0 * half / dr) as usize;
+    let mut hist = vec![0.0f64; bins];
+    let mut rng = Walker(12345);
+    let w = flux / walks as f64;
+    for _ in 0..walks {
+        // Emission: a uniform point on the sphere, a cosine-distributed direction about its
+        // normal (a Lambertian emitter).
+        let n = rng.sphere();
+        let mut pos = n.map(|c| c * radius);
+        let mut dir = loop {
+            // Cosine about n: a uniform direction plus n, normalised, is cosine-distributed.
+            let u = rng.sphere();
+            let d = [u[0] + n[0], u[1] + n[1], u[2] + n[2]];
+            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if l > 1e-9 {
+                break d.map(|c| c / l);
+            }
+        };
+        let mut scattered = false;
+        loop {
+            let s = -(1.0 - rng.next()).ln();
+            for k in 0..3 {
+                pos[k] += dir[k] * s;
+            }
+            if pos.iter().any(|c| c.abs() >= half) {
+                break;
+            }
+            if scattered {
+                let r = (pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2]).sqrt();
+                hist[((r / dr) as usize).min(bins - 1)] += w;
+            }
+            if rng.next() >= albedo {
+                break;
+            }
+            scattered = true;
+            dir = rng.sphere();
+        }
+    }
+    hist.iter()
+        .enumerate()
+        .map(|(i, h)| {
+            let (a, b) = (i as f64 * dr, (i + 1) as f64 * dr);
+            h / (4.0 / 3.0 * std::f64::consts::PI * (b * b * b - a * a * a))
+        })
+        .collect()
+}
+
+/// A sphere light in a homogeneous isotropic medium (the global medium, extinction 1,
+/// albedo .5) inside a black cube 8 mean free paths from it. The global medium has no
+/// scattering sources, so the renderer's value along a ray is the volume photons'
+/// in-scattering alone (the -av term they replace is 0 here anyway): it must match the
+/// line integral of `albedo * sigma_t phi_ms / (4 pi)` with `phi_ms` the fluence of photons
+/// scattered at least once, from the test's own random walk. A map that also stored first
+/// interactions (single scattering) would read about twice as high.
+#[test]
+fn volume_photons_give_the_multiple_scattering_of_a_homogeneous_medium() {
+    let (radius, le, albedo, half) = (0.05f64, 100.0f64, 0.5f64, 8.0f64);
+    let mut scene = format!(
+        "void light lamp 0 0 3 {le} {le} {le}\n\
+         lamp sphere bulb 0 0 4 0 0 0 {radius}\n\
+         void plastic black 0 0 5 0 0 0 0 0\n"
+    );
+    scene += &boxed("black", "walls", [-half; 3], [half; 3]);
+    let (dir, oct) = octree(&scene);
+    let o = oct.to_str().unwrap();
+    let medium = ["-me", "1", "1", "1", "-ma", ".5", ".5", ".5", "-mg", "0"];
+    let mut args = medium.to_vec();
+    args.extend(["-apv", "v.pm", "50k", o]);
+    let out = run_tool(MKPMAP, &args, dir.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Rays from (-3, 1, 0) along +x to the wall: 11 units, passing the light at distance 1.
+    let rays = 200;
+    let input = "-3 1 0 1 0 0\n".repeat(rays);
+    let mut args = vec!["-h", "-ab", "0", "-ms", ".2"];
+    args.extend(medium);
+    args.extend(["-apv", "v.pm", "100", o]);
+    let v = rtrace(&args, &input, dir.path());
+    assert_eq!(v.len(), rays);
+    let mean = v.iter().map(|c| c[1]).sum::<f64>() / rays as f64;
+    // Without the photons: the -av term only (0 by default).
+    let mut args = vec!["-h", "-ab", "0", "-ms", ".2"];
+    args.extend(medium);
+    args.push(o);
+    let plain = rtrace(&args, "-3 1 0 1 0 0\n", dir.path());
+    assert_eq!(plain[0], [0.0; 3]);
+
+    let flux = le * std::f64::consts::PI * 4.0 * std::f64::consts::PI * radius * radius;
+    let dr = 0.05;
+    let density = multiple_scatter_density(200_000, radius, flux, albedo, half, dr);
+    let n = 20_000;
+    let mut reference = 0.0;
+    for k in 0..n {
+        let t = (k as f64 + 0.5) * 11.0 / n as f64;
+        let x = -3.0 + t;
+        let r = (x * x + 1.0f64).sqrt();
+        let d = density[((r / dr) as usize).min(density.len() - 1)];
+        reference += (-t).exp() * albedo * d / (4.0 * std::f64::consts::PI) * 11.0 / n as f64;
+    }
+    // Tolerance 8 %: each estimate has 100 photons (relative noise 1/sqrt(99) = 10 %), and
+    // the 16 points of a ray reuse photons, so the 200 rays average perhaps a few thousand
+    // independent photons (~2-3 %); the sphere of 100 photons (radius ~0.4 here) smooths the
+    // curved fluence (a few % toward the mean of its neighbourhood); the reference walk's
+    // own noise over 200000 walks is below 1 %.
+    eprintln!("volume photons {mean} vs reference {reference}");
+    assert!(
+        (mean / reference - 1.0).abs() < 0.08,
+        "photons {mean} vs reference {reference}"
+    );
 }
