@@ -126,8 +126,13 @@ impl VolumeGatherer {
     pub fn inscatter(&self, point: DVec3, view_dir: DVec3, g: f64) -> Result<[f64; 3]> {
         BUFFERS.with(|cell| {
             let (found, weighted) = &mut *cell.borrow_mut();
-            self.map
-                .knn(point.to_array(), self.max + 1, self.radius2, |_| true, found)?;
+            self.map.knn(
+                point.to_array(),
+                self.max + 1,
+                self.radius2,
+                |_| true,
+                found,
+            )?;
             phase_weighted(found.as_slice(), view_dir, g, weighted);
             let (e, photons, short, error) = if weighted.len() <= self.max {
                 let e = if self.radius2.is_finite() {

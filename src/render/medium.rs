@@ -226,7 +226,12 @@ fn exit_distance(bounds: &crate::accel::Aabb, origin: DVec3, dir: DVec3) -> f64 
             }
             continue;
         }
-        let t = ((if d > 0.0 { bounds.max[a] } else { bounds.min[a] }) - o) / d;
+        let t = ((if d > 0.0 {
+            bounds.max[a]
+        } else {
+            bounds.min[a]
+        }) - o)
+            / d;
         far = far.min(t);
     }
     if far.is_finite() {

@@ -485,93 +485,12 @@ fn volume_maps_need_a_medium_and_the_global_medium_serves() {
         .all(|p| p.flags & radphoton_storage::PhotonFlags::VOLUME == 0));
 }
 
-/// A small, self-contained generator for the test's own reference walk (splitmix64), so the
-/// reference shares no code with mkpmap.
-struct Walker(u64);
-
-impl Walker {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn sphere(&mut self) -> [f64; 3] {
-        let z = 2.0 * self.next() - 1.0;
-        let p = 2.0 * std::f64::consts::PI * self.next();
-        let s = (1.0 - z * z).max(0.0).sqrt();
-        [s * p.cos(), s * p.sin(), z]
-    }
-}
-
-/// `sigma_t` times the fluence of photons that have scattered at least once, in radial
-/// shells of width `dr` around a sphere light of radius `radius` and flux `flux` at the
-/// origin, in an isotropic medium of extinction 1 and albedo `albedo` filling the cube
-/// |x|, |y|, |z| < `half` (black beyond): the collision estimator over `walks` random walks.
-fn multiple_scatter_density(
-    walks: usize,
-    radius: f64,
-    flux: f64,
-    albedo: f64,
-    half: f64,
-    dr: f64,
-) -> Vec<f64> {
-    let bins = (2.0 * half / dr) as usize;
-    let mut hist = vec![0.0f64; bins];
-    let mut rng = Walker(12345);
-    let w = flux / walks as f64;
-    for _ in 0..walks {
-        // Emission: a uniform point on the sphere, a cosine-distributed direction about its
-        // normal (a Lambertian emitter).
-        let n = rng.sphere();
-        let mut pos = n.map(|c| c * radius);
-        let mut dir = loop {
-            // Cosine about n: a uniform direction plus n, normalised, is cosine-distributed.
-            let u = rng.sphere();
-            let d = [u[0] + n[0], u[1] + n[1], u[2] + n[2]];
-            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            if l > 1e-9 {
-                break d.map(|c| c / l);
-            }
-        };
-        let mut scattered = false;
-        loop {
-            let s = -(1.0 - rng.next()).ln();
-            for k in 0..3 {
-                pos[k] += dir[k] * s;
-            }
-            if pos.iter().any(|c| c.abs() >= half) {
-                break;
-            }
-            if scattered {
-                let r = (pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2]).sqrt();
-                hist[((r / dr) as usize).min(bins - 1)] += w;
-            }
-            if rng.next() >= albedo {
-                break;
-            }
-            scattered = true;
-            dir = rng.sphere();
-        }
-    }
-    hist.iter()
-        .enumerate()
-        .map(|(i, h)| {
-            let (a, b) = (i as f64 * dr, (i + 1) as f64 * dr);
-            h / (4.0 / 3.0 * std::f64::consts::PI * (b * b * b - a * a * a))
-        })
-        .collect()
-}
-
 /// A sphere light in a homogeneous isotropic medium (the global medium, extinction 1,
 /// albedo .5) inside a black cube 8 mean free paths from it. The global medium has no
 /// scattering sources, so the renderer's value along a ray is the volume photons'
 /// in-scattering alone (the -av term they replace is 0 here anyway): it must match the
 /// line integral of `albedo * sigma_t phi_ms / (4 pi)` with `phi_ms` the fluence of photons
-/// scattered at least once, from the test's own random walk. A map that also stored first
+/// scattered at least once, from an independent random walk. A map that also stored first
 /// interactions (single scattering) would read about twice as high.
 #[test]
 fn volume_photons_give_the_multiple_scattering_of_a_homogeneous_medium() {
@@ -598,7 +517,7 @@ fn volume_photons_give_the_multiple_scattering_of_a_homogeneous_medium() {
     let input = "-3 1 0 1 0 0\n".repeat(rays);
     let mut args = vec!["-h", "-ab", "0", "-ms", ".2"];
     args.extend(medium);
-    args.extend(["-apv", "v.pm", "100", o]);
+    args.extend(["-apv", "v.pm", "50", o]);
     let v = rtrace(&args, &input, dir.path());
     assert_eq!(v.len(), rays);
     let mean = v.iter().map(|c| c[1]).sum::<f64>() / rays as f64;
@@ -611,7 +530,10 @@ fn volume_photons_give_the_multiple_scattering_of_a_homogeneous_medium() {
 
     let flux = le * std::f64::consts::PI * 4.0 * std::f64::consts::PI * radius * radius;
     let dr = 0.05;
-    let density = multiple_scatter_density(200_000, radius, flux, albedo, half, dr);
+    // The reference walk is pmapbench's medium scene's (it shares no code with mkpmap).
+    let (density, _) = radphoton_tools::bench::suite::multiple_scatter_density(
+        200_000, radius, flux, albedo, half, dr,
+    );
     let n = 20_000;
     let mut reference = 0.0;
     for k in 0..n {
@@ -621,11 +543,12 @@ fn volume_photons_give_the_multiple_scattering_of_a_homogeneous_medium() {
         let d = density[((r / dr) as usize).min(density.len() - 1)];
         reference += (-t).exp() * albedo * d / (4.0 * std::f64::consts::PI) * 11.0 / n as f64;
     }
-    // Tolerance 8 %: each estimate has 100 photons (relative noise 1/sqrt(99) = 10 %), and
-    // the 16 points of a ray reuse photons, so the 200 rays average perhaps a few thousand
-    // independent photons (~2-3 %); the sphere of 100 photons (radius ~0.4 here) smooths the
-    // curved fluence (a few % toward the mean of its neighbourhood); the reference walk's
-    // own noise over 200000 walks is below 1 %.
+    // Tolerance 8 %: each estimate has 50 photons (relative noise 1/sqrt(49) = 14 %), and
+    // the 16 points of a ray share photons, so the 200 rays average a few thousand
+    // independent ones (~2-3 %); the sphere of 50 photons smooths the fluence, curved near
+    // the light (the ball average of phi is phi (1 + R^2 laplacian(phi)/phi / 10): a few %
+    // high, growing with k: measured -0.7 %, +3.6 %, +5.9 % at k = 30, 50, 100); the
+    // reference walk's own noise over 200000 walks is below 1 %.
     eprintln!("volume photons {mean} vs reference {reference}");
     assert!(
         (mean / reference - 1.0).abs() < 0.08,

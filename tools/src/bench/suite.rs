@@ -304,6 +304,183 @@ pub fn mirror(sensor_count: usize) -> Scene {
     }
 }
 
+/// Extinction, albedo and half size of the medium scene's cube (see [`medium`]).
+const MEDIUM_ALBEDO: f64 = 0.8;
+const MEDIUM_HALF: f64 = 8.0;
+/// Radial shell width of the medium scene's reference fluence.
+const MEDIUM_SHELL: f64 = 0.05;
+
+/// A homogeneous medium (the global medium: extinction 1, albedo 0.5, isotropic) around a
+/// light sphere, inside a black cube 8 mean free paths from it, measured through volume
+/// photons (`-apv`). The global medium has no scattering sources (RADIANCE's rule), so a
+/// ray's radiance is the photons' in-scattering alone: the line integral of
+/// `albedo sigma_t phi_ms(r) / (4 pi) exp(-t)`, `phi_ms` the fluence of photons scattered at
+/// least once (the map stores no first interactions). `phi_ms` comes from a random walk of
+/// the scene's own ([`multiple_scatter_density`], 200000 walks: under 1 % noise where the
+/// sensors look); the map's flux is the walk's stored flux. Sensor rays run along +x from
+/// x = -4 to the wall, passing the light at 1 to 3 units.
+pub fn medium(sensor_count: usize) -> Scene {
+    let (r, a, half, dr) = (0.05, MEDIUM_ALBEDO, MEDIUM_HALF, MEDIUM_SHELL);
+    let (density, stored) = multiple_scatter_density(200_000, r, sphere_flux(r), a, half, dr);
+    let length = half + 4.0;
+    let sensors = sunflower(sensor_count, 1.5, 3.0)
+        .into_iter()
+        .map(|[y, z]| {
+            let n = 2000;
+            let mut l = 0.0;
+            for k in 0..n {
+                let t = (k as f64 + 0.5) * length / n as f64;
+                let x = -4.0 + t;
+                let d = (x * x + y * y + z * z).sqrt();
+                let rho = density[((d / dr) as usize).min(density.len() - 1)];
+                l += (-t).exp() * a * rho / (4.0 * PI) * length / n as f64;
+            }
+            Sensor {
+                origin: [-4.0, y, z],
+                dir: [1.0, 0.0, 0.0],
+                total: l,
+                component: l,
+            }
+        })
+        .collect();
+    let mut rad = plastic("black", 0.0);
+    for (k, f) in cube_faces(half).iter().enumerate() {
+        rad += &format!("black polygon wall{k}\n0\n0\n12");
+        for p in f {
+            rad += &format!(" {} {} {}", p[0], p[1], p[2]);
+        }
+        rad += "\n\n";
+    }
+    rad += &lamp("lamp", [0.0; 3], r);
+    Scene {
+        name: "medium".into(),
+        title: "homogeneous medium (volume photons, multiple scattering)".into(),
+        rad,
+        sensors,
+        map: MapOption::Volume,
+        map_flux: stored,
+        wall_irradiance: None,
+        // `-i-`: radiance along the ray, not irradiance; the medium goes to mkpmap too
+        // (`sweep::medium_options`). `-ms .2`: 16 points along each ray.
+        gather_options: words(&format!("-i- -ab 0 -ms .2 -me 1 1 1 -ma {a} {a} {a} -mg 0")),
+        classic: Vec::new(),
+    }
+}
+
+/// The six faces of the cube |x|, |y|, |z| <= `h`, counter-clockwise seen from inside
+/// (normals inward: the lamp side is the front).
+fn cube_faces(h: f64) -> [[[f64; 3]; 4]; 6] {
+    let m = -h;
+    [
+        [[m, m, m], [h, m, m], [h, h, m], [m, h, m]],
+        [[m, m, h], [m, h, h], [h, h, h], [h, m, h]],
+        [[m, m, m], [m, m, h], [h, m, h], [h, m, m]],
+        [[m, h, m], [h, h, m], [h, h, h], [m, h, h]],
+        [[m, m, m], [m, h, m], [m, h, h], [m, m, h]],
+        [[h, m, m], [h, m, h], [h, h, h], [h, h, m]],
+    ]
+}
+
+/// splitmix64: the medium reference's own generator (it shares no code with mkpmap).
+struct Walker(u64);
+
+impl Walker {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn sphere(&mut self) -> [f64; 3] {
+        let z = 2.0 * self.next() - 1.0;
+        let p = 2.0 * PI * self.next();
+        let s = (1.0 - z * z).max(0.0).sqrt();
+        [s * p.cos(), s * p.sin(), z]
+    }
+}
+
+/// `sigma_t` times the fluence of photons that have scattered at least once (the density of
+/// their interactions), in radial shells of width `dr` around a Lambertian light sphere of
+/// radius `radius` and flux `flux` at the origin, in an isotropic medium of extinction 1 and
+/// albedo `albedo` filling the cube |x|, |y|, |z| < `half` (absorbed beyond, and by the
+/// lamp when they fly back into it): the collision estimator over `walks` random walks. Also returns the total flux of those interactions
+/// (what a volume map of the scene stores).
+pub fn multiple_scatter_density(
+    walks: usize,
+    radius: f64,
+    flux: f64,
+    albedo: f64,
+    half: f64,
+    dr: f64,
+) -> (Vec<f64>, f64) {
+    let bins = ((3f64.sqrt() * half / dr).ceil() as usize).max(1);
+    let mut hist = vec![0.0f64; bins];
+    let mut rng = Walker(12345);
+    let w = flux / walks as f64;
+    for _ in 0..walks {
+        let n = rng.sphere();
+        let mut pos = n.map(|c| c * radius);
+        // A uniform direction plus the normal, normalised, is cosine-distributed about it.
+        let mut dir = loop {
+            let u = rng.sphere();
+            let d = [u[0] + n[0], u[1] + n[1], u[2] + n[2]];
+            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if l > 1e-9 {
+                break d.map(|c| c / l);
+            }
+        };
+        let mut scattered = false;
+        loop {
+            let s = -(1.0 - rng.next()).ln();
+            if scattered && hits_sphere(pos, dir, s, radius) {
+                // Back onto the lamp, which absorbs it (as mkpmap's light material does).
+                break;
+            }
+            for k in 0..3 {
+                pos[k] += dir[k] * s;
+            }
+            if pos.iter().any(|c| c.abs() >= half) {
+                break;
+            }
+            if scattered {
+                let r = (pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2]).sqrt();
+                hist[((r / dr) as usize).min(bins - 1)] += w;
+            }
+            if rng.next() >= albedo {
+                break;
+            }
+            scattered = true;
+            dir = rng.sphere();
+        }
+    }
+    let stored = hist.iter().sum();
+    let density = hist
+        .iter()
+        .enumerate()
+        .map(|(i, h)| {
+            let (a, b) = (i as f64 * dr, (i + 1) as f64 * dr);
+            h / (4.0 / 3.0 * PI * (b * b * b - a * a * a))
+        })
+        .collect();
+    (density, stored)
+}
+
+/// Whether the flight from `p` along unit `d` over `len` meets the sphere of radius `r` at
+/// the origin.
+fn hits_sphere(p: [f64; 3], d: [f64; 3], len: f64, r: f64) -> bool {
+    let b = p[0] * d[0] + p[1] * d[1] + p[2] * d[2];
+    let c = p[0] * p[0] + p[1] * p[1] + p[2] * p[2] - r * r;
+    let disc = b * b - c;
+    if disc < 0.0 {
+        return false;
+    }
+    let t = -b - disc.sqrt();
+    t > 0.0 && t < len
+}
+
 /// The whole suite, furnace reflectances first, with `sensor_count` sensors per scene.
 pub fn all(sensor_count: usize) -> Vec<Scene> {
     let n = sensor_count.max(1);
@@ -313,6 +490,7 @@ pub fn all(sensor_count: usize) -> Vec<Scene> {
         furnace(0.8, n),
         plane(n),
         mirror(n),
+        medium(n),
     ]
 }
 

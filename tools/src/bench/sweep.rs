@@ -76,6 +76,26 @@ pub enum Scale {
     Full,
 }
 
+/// The global medium options (`-me r g b`, `-ma r g b`, `-mg g`) among a scene's rendering
+/// options: mkpmap must trace photons through the same medium.
+pub fn medium_options(options: &[String]) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < options.len() {
+        let values = match options[i].as_str() {
+            "-me" | "-ma" => 3,
+            "-mg" => 1,
+            _ => 0,
+        };
+        if values > 0 && i + values < options.len() {
+            out.extend_from_slice(&options[i..=i + values]);
+            i += values;
+        }
+        i += 1;
+    }
+    out
+}
+
 fn vary(base: &Settings, f: impl Fn(&mut Settings)) -> Settings {
     let mut s = base.clone();
     f(&mut s);
@@ -264,7 +284,45 @@ pub fn plan(scale: Scale) -> Vec<Sweep> {
             })
             .collect(),
     });
+    sweeps.extend(medium_sweeps(scale));
     sweeps
+}
+
+/// The homogeneous medium's photon-count and bandwidth sweeps. Volume estimates smooth the
+/// fluence over a sphere, whose bias grows as (k/N)^(2/3) (the ball average of the diffusion
+/// fluence is `phi (1 + mu^2 R^2 / 10)`): measured +8.7 % at 2k photons and k = 50, so the
+/// medium starts at 20k, where it is within the suite's bounds (docs/media.md).
+fn medium_sweeps(scale: Scale) -> Vec<Sweep> {
+    let (base_n, counts): (u64, Vec<u64>) = match scale {
+        Scale::Quick => (50_000, vec![50_000, 100_000]),
+        Scale::Full => (100_000, vec![20_000, 50_000, 100_000, 300_000, 1_000_000]),
+    };
+    let bandwidths: &[u32] = match scale {
+        Scale::Quick => &[20, 80],
+        Scale::Full => &[10, 25, 50, 100, 200, 400],
+    };
+    let base = Settings::baseline(base_n);
+    let scenes = vec!["medium".to_string()];
+    vec![
+        Sweep {
+            knob: "photons",
+            title: "photon count (mkpmap target)",
+            scenes: scenes.clone(),
+            steps: counts
+                .iter()
+                .map(|&n| (photon_label(n), vary(&base, |s| s.photons = n)))
+                .collect(),
+        },
+        Sweep {
+            knob: "bandwidth",
+            title: "photons per estimate (rtrace -ap map k)",
+            scenes,
+            steps: bandwidths
+                .iter()
+                .map(|&k| (k.to_string(), vary(&base, |s| s.bandwidth = k)))
+                .collect(),
+        },
+    ]
 }
 
 /// One step's measurements, averaged over seeds.
@@ -436,6 +494,7 @@ impl<'a> Bench<'a> {
         if let Some(f) = s.precompute {
             args.extend([s.bandwidth.to_string(), "-apP".into(), f.to_string()]);
         }
+        args.extend(medium_options(&p.scene.gather_options));
         args.push(p.octree.clone());
         let made = self.runner.run("mkpmap", &args, &p.dir, None)?;
         let (mut wall, rss) = (made.wall, made.peak_rss);
