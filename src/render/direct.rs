@@ -116,7 +116,7 @@ impl Tracer {
             let t = match world.sources.get(c.source) {
                 Some(src) => self.shadow(hit, &c.sample, src),
                 None => self.relay_shadow(hit, &c.sample, c.source - real),
-            } * super::medium::ShadowMedium::transmittance(c.sample.dist);
+            } * self.shadow_medium(hit.point, c.sample.dir, c.sample.dist);
             if t.bright() > 1e-6 {
                 let v = c.value * t;
                 out += v;

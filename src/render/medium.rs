@@ -24,7 +24,7 @@
 
 use super::trace::Tracer;
 use crate::geom::{Hit, IndexChain, MaterialRef};
-use crate::material::{Medium, Mist, Rgb, FTINY, MAX_SCATTER_SOURCES};
+use crate::material::{Material, Medium, Mist, Rgb, FTINY, MAX_SCATTER_SOURCES};
 use crate::sampling::SampleRng;
 use crate::scene::PrimType;
 use crate::world::World;
@@ -60,6 +60,15 @@ impl MediumState {
             albedo: Rgb::new(p.albedo[0], p.albedo[1], p.albedo[2]),
             eccentricity: p.eccentricity,
             sources: Vec::new(),
+        }
+    }
+
+    /// A clear medium (no extinction), keeping the global eccentricity.
+    pub fn clear(p: &MediumParams) -> MediumState {
+        MediumState {
+            extinction: Rgb::BLACK,
+            albedo: Rgb::BLACK,
+            ..MediumState::global(p)
         }
     }
 
@@ -271,13 +280,18 @@ impl ShadowMedium {
         }
     }
 
-    /// What a shadow ray of length `dist` keeps in the current medium.
+    /// What a shadow ray of length `dist` keeps in the current medium (no boundaries).
     pub(crate) fn transmittance(dist: f64) -> Rgb {
         SHADOW_MEDIUM.with(|m| {
             m.borrow()
                 .as_ref()
                 .map_or(Rgb::WHITE, |m| m.shadow_transmittance(dist))
         })
+    }
+
+    /// The current medium (clear when none was set).
+    fn current() -> Option<MediumState> {
+        SHADOW_MEDIUM.with(|m| m.borrow().clone())
     }
 }
 
@@ -288,7 +302,68 @@ impl Drop for ShadowMedium {
     }
 }
 
+/// Most mist boundaries a shadow ray is followed through.
+const MAX_SHADOW_BOUNDARIES: usize = 64;
+
 impl Tracer {
+    /// What a shadow ray of the direct calculation from `origin` along `dir` over `dist`
+    /// keeps through the media: absorption in the shading point's medium ([`ShadowMedium`]),
+    /// changed at each mist boundary the ray crosses ([`Self::shadow_absorption`]).
+    pub(crate) fn shadow_medium(&self, origin: DVec3, dir: DVec3, dist: f64) -> Rgb {
+        if !self.has_mist {
+            return ShadowMedium::transmittance(dist);
+        }
+        let start = ShadowMedium::current()
+            .unwrap_or_else(|| MediumState::clear(&self.params().medium));
+        self.shadow_absorption(&start, origin, dir, dist)
+    }
+
+    /// Absorption along a shadow ray starting in `medium`: each stretch between mist
+    /// boundaries loses `exp(-sigma_t (1 - albedo) d)` of the medium it is in, and a mist
+    /// boundary changes the medium as it does for view rays (a ray leaving a mist it did not
+    /// know it was in was inside it: that stretch takes the mist's medium). Without mists
+    /// this is one stretch (RADIANCE applies the shadow ray's starting medium throughout
+    /// instead; its `m_mist` changes the medium of shadow rays too, which this follows).
+    pub(crate) fn shadow_absorption(
+        &self,
+        start: &MediumState,
+        origin: DVec3,
+        dir: DVec3,
+        dist: f64,
+    ) -> Rgb {
+        if !self.has_mist {
+            return start.shadow_transmittance(dist);
+        }
+        let mut medium = start.clone();
+        let world = self.world();
+        let mut out = Rgb::WHITE;
+        let mut ray = crate::geom::Ray::new(origin, dir);
+        let mut left = dist;
+        for _ in 0..MAX_SHADOW_BOUNDARIES {
+            let Some(h) = world.geometry.intersect(&ray, left) else {
+                break;
+            };
+            if let Some(Material::Mist(mist)) = world.material(h.material).map(|e| e.material) {
+                let front = crate::world::shading_frame(&h, ray.dir).front();
+                let before = medium.clone();
+                let fixed = self.cross_mist(&mut medium, mist, front);
+                let travelled = fixed.as_ref().unwrap_or(&before);
+                out *= travelled.shadow_transmittance(h.t);
+                if out.max() <= FTINY {
+                    return Rgb::BLACK;
+                }
+            } else {
+                out *= medium.shadow_transmittance(h.t);
+            }
+            left -= h.t;
+            if left <= 0.0 {
+                return out;
+            }
+            ray = h.spawn_ray(ray.dir);
+        }
+        out * medium.shadow_transmittance(left.max(0.0))
+    }
+
     /// Records a stretch of `ray` of `length` in `medium` (nothing when it is clear).
     pub(crate) fn push_segment(
         &self,
@@ -412,7 +487,9 @@ impl Tracer {
                 src.samples(point, 0.0, jitter, rng, &mut samples);
                 let Some(s) = samples.first() else { continue };
                 let lit = self.shadow(&self.point_hit(point, s.dir), s, src);
-                let lit = lit * m.shadow_transmittance(s.dist) * src.radiance();
+                let lit = lit
+                    * self.shadow_absorption(m, point, s.dir, s.dist)
+                    * src.radiance();
                 if lit.bright() <= FTINY {
                     continue;
                 }

@@ -86,6 +86,8 @@ pub struct Tracer {
     photon_maps: Option<Arc<crate::gather::PhotonMaps>>,
     /// Virtual sources through mirrors (`-dr`), built with the tracer.
     relays: super::relay::Relays,
+    /// The scene has mists: shadow rays look for their boundaries (`medium.rs`).
+    pub(crate) has_mist: bool,
 }
 
 impl Tracer {
@@ -121,6 +123,7 @@ impl Tracer {
         let b = world.geometry.bounds();
         let diagonal = (b.max - b.min).length();
         let scene_size = if diagonal.is_finite() { diagonal } else { 0.0 };
+        let has_mist = crate::photon::volume::world_has_mist(&world);
         let mut tracer = Tracer {
             world,
             params,
@@ -131,6 +134,7 @@ impl Tracer {
             scene_size,
             photon_maps: None,
             relays: Default::default(),
+            has_mist,
         };
         tracer.relays = tracer.build_relays();
         tracer

@@ -555,3 +555,45 @@ fn volume_photons_give_the_multiple_scattering_of_a_homogeneous_medium() {
         "photons {mean} vs reference {reference}"
     );
 }
+
+/// A shadow ray crossing a mist it did not start in loses the mist's absorption: the floor
+/// under an absorbing slab (extinction .5, albedo 0, 1 thick) between it and a sphere light
+/// receives exp(-.5) of the light's irradiance, the floor beside the slab all of it.
+#[test]
+fn shadow_rays_lose_the_absorption_of_the_mists_they_cross() {
+    let (radius, le, h) = (0.1f64, 100.0f64, 5.0f64);
+    let mut scene = format!(
+        "void light lamp 0 0 3 {le} {le} {le}\n\
+         lamp sphere bulb 0 0 4 0 0 {h} {radius}\n\
+         lamp sphere bulb2 0 0 4 20 0 {h} {radius}\n\
+         void plastic grey 0 0 5 .5 .5 .5 0 0\n\
+         grey polygon floor 0 0 12 -30 -30 0 30 -30 0 30 30 0 -30 30 0\n\
+         void mist slab 0 0 6 .5 .5 .5 0 0 0\n"
+    );
+    scene += &boxed("slab", "slab", [-2.0, -2.0, 1.0], [2.0, 2.0, 2.0]);
+    let (dir, oct) = octree(&scene);
+    let v = rtrace(
+        &["-h", "-I", "-ab", "0", oct.to_str().unwrap()],
+        "0 0 0 0 0 1\n20 0 0 0 0 1\n",
+        dir.path(),
+    );
+    // Each point sees its own light overhead and the other one 20 units away, whose shadow
+    // ray passes the slab by (at z 1..2 it is at |x| 4..8 or 12..16, the slab at |x| <= 2).
+    let e = |d: f64, cos: f64| std::f64::consts::PI * le * (radius / d).powi(2) * cos;
+    let far = (20.0f64 * 20.0 + h * h).sqrt();
+    let other = e(far, h / far);
+    let under = e(h, 1.0) * (-0.5f64).exp() + other;
+    let beside = e(h, 1.0) + other;
+    // Tolerance 1 %: the sphere's sampling (RADIANCE's solid angle rule) is within 0.5 %.
+    assert!(
+        (v[0][1] / under - 1.0).abs() < 0.01,
+        "under the slab {:?} vs {under}",
+        v[0]
+    );
+    assert!(
+        (v[1][1] / beside - 1.0).abs() < 0.01,
+        "beside {:?} vs {beside}",
+        v[1]
+    );
+    assert!(v[0][1] < 0.7 * v[1][1]);
+}
