@@ -273,7 +273,11 @@ impl PhotonMaps {
             .flatten()
             .map(|g| (g.kind().name(), g.stats()))
             .collect();
-        all.extend(self.volume.as_ref().map(|v| (MapKind::Volume.name(), v.stats())));
+        all.extend(
+            self.volume
+                .as_ref()
+                .map(|v| (MapKind::Volume.name(), v.stats())),
+        );
         all
     }
 

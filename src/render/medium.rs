@@ -313,8 +313,8 @@ impl Tracer {
         if !self.has_mist {
             return ShadowMedium::transmittance(dist);
         }
-        let start = ShadowMedium::current()
-            .unwrap_or_else(|| MediumState::clear(&self.params().medium));
+        let start =
+            ShadowMedium::current().unwrap_or_else(|| MediumState::clear(&self.params().medium));
         self.shadow_absorption(&start, origin, dir, dist)
     }
 
@@ -487,9 +487,7 @@ impl Tracer {
                 src.samples(point, 0.0, jitter, rng, &mut samples);
                 let Some(s) = samples.first() else { continue };
                 let lit = self.shadow(&self.point_hit(point, s.dir), s, src);
-                let lit = lit
-                    * self.shadow_absorption(m, point, s.dir, s.dist)
-                    * src.radiance();
+                let lit = lit * self.shadow_absorption(m, point, s.dir, s.dist) * src.radiance();
                 if lit.bright() <= FTINY {
                     continue;
                 }

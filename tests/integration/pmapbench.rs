@@ -23,7 +23,14 @@ fn quick_sweep_holds_the_documented_error_bounds() {
     );
     assert!(stderr.contains("every error bound holds"), "{stderr}");
     let csv = std::fs::read_to_string(out.join("pmapbench.csv")).unwrap();
-    for scene in ["furnace30", "furnace50", "furnace80", "plane", "mirror", "medium"] {
+    for scene in [
+        "furnace30",
+        "furnace50",
+        "furnace80",
+        "plane",
+        "mirror",
+        "medium",
+    ] {
         assert!(
             csv.lines()
                 .any(|l| l.starts_with(&format!("{scene},photons,"))),
