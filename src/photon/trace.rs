@@ -244,6 +244,10 @@ impl<'w> PathTracer<'w> {
                     if let (Material::Mist(mist), Some(m), Some(v)) =
                         (e.material, in_medium.as_mut(), self.volume.as_ref())
                     {
+                        let patterned = crate::render::medium::patterned_mist(
+                            self.world, mist, &hit, ray.dir, travelled,
+                        );
+                        let mist = patterned.as_ref().unwrap_or(mist);
                         m.cross_mist(mist, &[], frame.front(), &v.global);
                     }
                     let s = e.material.scatter_photon(&frame, &self.shade, rng);

@@ -84,7 +84,10 @@ impl VolumeTracing {
                         seen.push(key);
                         let front = shading_frame(&hit, r.dir).front();
                         if !front {
-                            m.cross_mist(mist, &[], true, &self.global);
+                            let patterned = crate::render::medium::patterned_mist(
+                                world, mist, &hit, r.dir, hit.t,
+                            );
+                            m.cross_mist(mist_or(&patterned, mist), &[], true, &self.global);
                         }
                     }
                 }
@@ -93,6 +96,13 @@ impl VolumeTracing {
         }
         m
     }
+}
+
+fn mist_or<'a>(
+    patterned: &'a Option<crate::material::Mist>,
+    mist: &'a crate::material::Mist,
+) -> &'a crate::material::Mist {
+    patterned.as_ref().unwrap_or(mist)
 }
 
 /// Whether any compiled material of the top scene is a mist.

@@ -17,10 +17,17 @@
 //! * Shadow rays see only absorption, `exp(-sigma_t (1 - albedo) d)` (RADIANCE's choice:
 //!   light scattered out of a shadow ray is assumed to be made up by light scattered in).
 //!
-//! Departures, all documented in docs/media.md: shadow rays use the medium at their origin
-//! for their whole length (mist boundaries they cross do not change it); relayed source
-//! names (`mirror>source`) and mist patterns are not supported; the weight reduction
-//! RADIANCE applies to rays spawned after a long extinction is not applied.
+//! * Shadow rays change medium at the mist boundaries they cross
+//!   ([`Tracer::shadow_absorption`]).
+//! * Relayed source names (`mirror>source`) name virtual sources (`-dr`), numbered after the
+//!   real ones ([`Tracer::scattering_sources`]).
+//! * With a volume photon map, [`Tracer::participate`] takes the photons' in-scattering in
+//!   place of the `-av` term (`gather::volume`).
+//!
+//! * A mist's patterns scale its extinction where a ray crosses it ([`patterned_mist`]).
+//!
+//! Departure, documented in docs/media.md: the weight reduction RADIANCE applies to rays
+//! spawned after a long extinction is not applied.
 
 use super::trace::Tracer;
 use crate::geom::{Hit, IndexChain, MaterialRef};
@@ -211,7 +218,7 @@ pub fn scatter_sample_count(length: f64, ms: f64) -> usize {
 }
 
 /// The world's sources a mist names (the last source of each name; unknown names and
-/// relayed names are skipped, see the module docs).
+/// relayed names are skipped: [`Tracer::scattering_sources`] adds those).
 pub fn mist_sources(world: &World, mist: &Mist) -> Vec<usize> {
     let mut out = Vec::new();
     for name in &mist.sources {
@@ -223,6 +230,49 @@ pub fn mist_sources(world: &World, mist: &Mist) -> Vec<usize> {
     }
     out
 }
+
+/// The mist a ray crossing its boundary at `hit` (along `dir`, `dist` from the eye) sees
+/// when the mist has patterns: its extinction times their colour there (RADIANCE's `m_mist`
+/// applies `raytexture` to the extinction; the pattern is meant to give the line integral of
+/// extinction). `None`: no patterns, use the mist as it is.
+pub fn patterned_mist(
+    world: &World,
+    mist: &Mist,
+    hit: &Hit,
+    dir: DVec3,
+    dist: f64,
+) -> Option<Mist> {
+    if world.is_plain(hit.material) {
+        return None;
+    }
+    let mut ev = world.evaluator();
+    let rv = crate::modifier::ray_vars(hit, dir, dist);
+    let b = world.modifiers.resolve_one(
+        hit.material,
+        &rv,
+        hit.object_to_world.as_ref(),
+        0.0,
+        &mut ev,
+    );
+    Some(Mist {
+        extinction: mist.extinction * b.pattern,
+        ..mist.clone()
+    })
+}
+
+/// Whether a relayed name (`mirror>source`, `m2>m1>source`: the relay nearest the lit
+/// point first, as RADIANCE's `srcmatch` reads it) names the image reflecting `root` off
+/// the relays `path` (mirror names, nearest the lit point first).
+fn relay_name_matches(name: &str, path: &[&str], root: &str) -> bool {
+    let mut parts: Vec<&str> = name.split(RELAY_DELIMITER).collect();
+    let Some(source) = parts.pop() else {
+        return false;
+    };
+    !parts.is_empty() && source == root && parts == path
+}
+
+/// The separator of relayed source names in a mist's list (RADIANCE's `RELAYDELIM`).
+const RELAY_DELIMITER: char = '>';
 
 /// How far from `origin` along `dir` the ray leaves `bounds` (0 when it misses them).
 fn exit_distance(bounds: &crate::accel::Aabb, origin: DVec3, dir: DVec3) -> f64 {
@@ -344,6 +394,8 @@ impl Tracer {
                 break;
             };
             if let Some(Material::Mist(mist)) = world.material(h.material).map(|e| e.material) {
+                let patterned = patterned_mist(world, mist, &h, ray.dir, dist - left + h.t);
+                let mist = patterned.as_ref().unwrap_or(mist);
                 let front = crate::world::shading_frame(&h, ray.dir).front();
                 let before = medium.clone();
                 let fixed = self.cross_mist(&mut medium, mist, front);
@@ -398,8 +450,39 @@ impl Tracer {
         mist: &Mist,
         entering: bool,
     ) -> Option<MediumState> {
-        let sources = mist_sources(self.world(), mist);
+        let sources = self.scattering_sources(mist);
         medium.cross_mist(mist, &sources, entering, &self.params().medium)
+    }
+
+    /// The sources a mist makes scatter: real ones by name ([`mist_sources`]) and, with
+    /// `-dr`, virtual ones by relayed name (`mirror>source`), numbered after the real ones
+    /// (`World::sources.len() + image`, as the direct calculation numbers them). The last
+    /// image of a name is used, as for real sources.
+    pub(crate) fn scattering_sources(&self, mist: &Mist) -> Vec<usize> {
+        let world = self.world();
+        let mut out = mist_sources(world, mist);
+        let relays = self.relays();
+        if relays.images.is_empty() {
+            return out;
+        }
+        let real = world.sources.len();
+        for name in mist.sources.iter().filter(|n| n.contains(RELAY_DELIMITER)) {
+            let found = relays.images.iter().rposition(|v| {
+                let path: Vec<&str> = v
+                    .path
+                    .iter()
+                    .map(|&m| relays.mirrors.get(m).map_or("", |m| m.name.as_str()))
+                    .collect();
+                let root = world.sources.get(v.root).map_or("", |s| s.name.as_str());
+                relay_name_matches(name, &path, root)
+            });
+            if let Some(k) = found {
+                if !out.contains(&(real + k)) {
+                    out.push(real + k);
+                }
+            }
+        }
+        out
     }
 
     /// The radiance `arriving` from the far end of `seg`, as seen from its origin.
@@ -473,6 +556,7 @@ impl Tracer {
         let mut samples = Vec::new();
         for &si in &m.sources {
             let Some(src) = world.sources.get(si) else {
+                out += self.relay_scattering(seg, si - world.sources.len(), n, rng);
                 continue;
             };
             for j in 0..n {
@@ -488,6 +572,41 @@ impl Tracer {
                 let Some(s) = samples.first() else { continue };
                 let lit = self.shadow(&self.point_hit(point, s.dir), s, src);
                 let lit = lit * self.shadow_absorption(m, point, s.dir, s.dist) * src.radiance();
+                if lit.bright() <= FTINY {
+                    continue;
+                }
+                let phase = henyey_greenstein(m.eccentricity, seg.dir.dot(s.dir));
+                let scale = phase * s.omega * seg.length / (4.0 * PI * n as f64);
+                out += lit * m.extinction * m.albedo * reach * scale;
+            }
+        }
+        out
+    }
+
+    /// Single scattering into `seg` from virtual source `k` (a mist naming `mirror>source`),
+    /// at `n` stratified points; every sample of the image counts (its partitions with
+    /// `-ds`), each with its relays' reflectance and the shadow path off them.
+    fn relay_scattering(&self, seg: &Segment, k: usize, n: usize, rng: &mut SampleRng) -> Rgb {
+        let m = &seg.medium;
+        let Some(v) = self.relays().images.get(k) else {
+            return Rgb::BLACK;
+        };
+        let radiance = v.radiance() * v.coefficient;
+        let mut out = Rgb::BLACK;
+        let mut samples = Vec::new();
+        for j in 0..n {
+            let t = seg.length * (j as f64 + rng.gen::<f64>()) / n as f64;
+            let reach = m.transmittance(t);
+            if reach.avg() <= FTINY {
+                break;
+            }
+            let point = seg.origin + seg.dir * t;
+            samples.clear();
+            self.relay_samples(k, point, rng, &mut samples);
+            for s in &samples {
+                let lit = self.relay_shadow(&self.point_hit(point, s.dir), s, k)
+                    * self.shadow_absorption(m, point, s.dir, s.dist)
+                    * radiance;
                 if lit.bright() <= FTINY {
                     continue;
                 }
@@ -601,6 +720,16 @@ mod tests {
         assert!((fixed.extinction.r - 0.21).abs() < 1e-12);
         assert_eq!(fixed.sources, vec![3]);
         assert_eq!(m, MediumState::global(&global));
+    }
+
+    #[test]
+    fn relayed_names_read_nearest_relay_first() {
+        assert!(relay_name_matches("m>lamp", &["m"], "lamp"));
+        assert!(relay_name_matches("m2>m1>lamp", &["m2", "m1"], "lamp"));
+        assert!(!relay_name_matches("m1>m2>lamp", &["m2", "m1"], "lamp"));
+        assert!(!relay_name_matches("m>lamp", &["m"], "bulb"));
+        assert!(!relay_name_matches("lamp", &[], "lamp"));
+        assert!(!relay_name_matches("m>lamp", &["m", "n"], "lamp"));
     }
 
     #[test]

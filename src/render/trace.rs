@@ -265,6 +265,14 @@ impl Tracer {
             let plain_entry = self.world.material(hit.material);
             if let Some(e) = plain_entry {
                 if let Material::Mist(mist) = e.material {
+                    let patterned = super::medium::patterned_mist(
+                        &self.world,
+                        mist,
+                        &hit,
+                        ray.dir,
+                        travelled + hit.t,
+                    );
+                    let mist = patterned.as_ref().unwrap_or(mist);
                     let before = medium.clone();
                     let fixed = self.cross_mist(&mut medium, mist, frame.front());
                     self.push_segment(&mut segments, &ray, hit.t, &fixed.unwrap_or(before));

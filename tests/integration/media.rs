@@ -597,3 +597,86 @@ fn shadow_rays_lose_the_absorption_of_the_mists_they_cross() {
     );
     assert!(v[0][1] < 0.7 * v[1][1]);
 }
+
+/// A mist naming a relayed source (`mirror>bulb`) scatters the light of the bulb's image in
+/// the mirror (with `-dr 1`), as much as a real bulb of the mirror's reflectance times the
+/// radiance at the image's place would: the same line of sight through the same mist. (The
+/// bulb stands off the line of sight's plane so that it does not shadow its own image.)
+#[test]
+fn relayed_source_names_scatter_the_image_of_the_source() {
+    let relayed = format!(
+        "void light lamp 0 0 3 100 100 100\n\
+         lamp sphere bulb 0 0 4 0 2 2 .1\n\
+         void mirror silver 0 0 3 .8 .8 .8\n\
+         silver polygon floor_mirror 0 0 12 -10 -10 0 10 -10 0 10 10 0 -10 10 0\n\
+         void mist fog 1 floor_mirror>bulb 0 6 .1 .1 .1 1 1 1\n{}",
+        boxed("fog", "fogbox", [-3.0, -3.0, 0.5], [3.0, 3.0, 4.0])
+    );
+    let real = format!(
+        "void light lamp 0 0 3 80 80 80\n\
+         lamp sphere bulb 0 0 4 0 2 -2 .1\n\
+         void mist fog 1 bulb 0 6 .1 .1 .1 1 1 1\n{}",
+        boxed("fog", "fogbox", [-3.0, -3.0, 0.5], [3.0, 3.0, 4.0])
+    );
+    let rays = 400;
+    let input = "-5 0 3 1 0 0\n".repeat(rays);
+    let run = |scene: &str, dr: &str| {
+        let (dir, oct) = octree(scene);
+        let v = rtrace(
+            &[
+                "-h",
+                "-ab",
+                "0",
+                "-ms",
+                ".4",
+                "-dr",
+                dr,
+                oct.to_str().unwrap(),
+            ],
+            &input,
+            dir.path(),
+        );
+        let vals: Vec<f64> = v.iter().map(|c| c[1]).collect();
+        let mean = vals.iter().sum::<f64>() / rays as f64;
+        let var = vals.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (rays - 1) as f64;
+        (mean, (var / rays as f64).sqrt())
+    };
+    let (image, se_image) = run(&relayed, "1");
+    let (without, _) = run(&relayed, "0");
+    let (bulb, se_bulb) = run(&real, "0");
+    assert_eq!(without, 0.0, "no virtual sources, no relayed scattering");
+    // Tolerance: 5 standard errors of the difference (both are unbiased estimates of the
+    // same integral) plus 2 % for the two sphere samplings.
+    let tol = 5.0 * (se_image * se_image + se_bulb * se_bulb).sqrt() + 0.02 * bulb;
+    assert!(
+        image > 0.0 && (image - bulb).abs() < tol,
+        "image {image} +- {se_image}, real bulb {bulb} +- {se_bulb}"
+    );
+}
+
+/// A mist modified by a pattern: its extinction is scaled by the pattern's value where the
+/// ray crosses the boundary (RADIANCE's `m_mist`), here a constant .5 (brightfunc A1), so a
+/// view ray through the 2-thick slab keeps exp(-.5 * .5 * 2).
+#[test]
+fn mist_patterns_scale_the_extinction() {
+    let mut scene = String::from(
+        "void glow white_glow 0 0 4 1 1 1 0\n\
+         white_glow polygon backdrop 0 0 12 -50 -50 -10 50 -50 -10 50 50 -10 -50 50 -10\n\
+         void brightfunc half 2 A1 . 0 1 .5\n\
+         half mist slab 0 0 6 .5 .5 .5 0 0 0\n",
+    );
+    scene += &boxed("slab", "slab", [-5.0, -5.0, -1.0], [5.0, 5.0, 1.0]);
+    let (dir, oct) = octree(&scene);
+    let v = rtrace(
+        &["-h", "-ab", "0", oct.to_str().unwrap()],
+        "0 0 5 0 0 -1\n",
+        dir.path(),
+    );
+    // Deterministic: 0.1 % for the output's rounding.
+    let expect = (-0.5f64).exp();
+    assert!(
+        (v[0][1] / expect - 1.0).abs() < 1e-3,
+        "{:?} vs {expect}",
+        v[0]
+    );
+}
