@@ -265,7 +265,8 @@ fn spotlight_beam_renders_with_volume_photons() {
         String::from_utf8_lossy(&out.stderr)
     );
     let (plain, plain_side) = spotlight_picture(dir.path(), &oct, &[]);
-    let (centre, side) = spotlight_picture(dir.path(), &oct, &["-apv", "v.pm", "50"]);
+    // `-ap`: the map's type comes from its header.
+    let (centre, side) = spotlight_picture(dir.path(), &oct, &["-ap", "v.pm", "50"]);
     eprintln!("beam {centre} (without photons {plain}), beside {side} (without {plain_side})");
     assert!(
         side > 0.0 && side > 10.0 * plain_side && centre > 5.0 * side && centre >= plain,
