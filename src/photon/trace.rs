@@ -222,7 +222,7 @@ impl<'w> PathTracer<'w> {
                             if self.max_distance > 0.0 && travelled > self.max_distance {
                                 return PathEnd::TooFar;
                             }
-                            if volume::stores(m) && self.wants[Slot::Volume as usize] {
+                            if volume::stores(m, bounces) && self.wants[Slot::Volume as usize] {
                                 deposit(Deposit {
                                     slot: Slot::Volume,
                                     pos,
@@ -297,6 +297,10 @@ impl<'w> PathTracer<'w> {
                     if let (Material::Mist(mist), Some(m), Some(v)) =
                         (e.material, in_medium.as_mut(), self.volume.as_ref())
                     {
+                        let patterned = crate::render::medium::patterned_mist(
+                            self.world, mist, &hit, ray.dir, travelled,
+                        );
+                        let mist = patterned.as_ref().unwrap_or(mist);
                         m.cross_mist(mist, &[], frame.front(), &v.global);
                     }
                     let s = e.material.scatter_photon(&frame, &self.shade, rng);

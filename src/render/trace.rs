@@ -93,6 +93,8 @@ pub struct Tracer {
     relays: super::relay::Relays,
     /// The irradiance cache (`-aa` > 0 with ambient bounces; see `irrcache`).
     irrcache: Option<super::irrcache::IrradianceCache>,
+    /// The scene has mists: shadow rays look for their boundaries (`medium.rs`).
+    pub(crate) has_mist: bool,
 }
 
 impl Tracer {
@@ -129,6 +131,7 @@ impl Tracer {
         let diagonal = (b.max - b.min).length();
         let scene_size = if diagonal.is_finite() { diagonal } else { 0.0 };
         let irrcache = super::irrcache::IrradianceCache::for_params(&params, b.min, b.max);
+        let has_mist = crate::photon::volume::world_has_mist(&world);
         let mut tracer = Tracer {
             world,
             params,
@@ -140,6 +143,7 @@ impl Tracer {
             photon_maps: None,
             relays: Default::default(),
             irrcache,
+            has_mist,
         };
         tracer.relays = tracer.build_relays();
         tracer
@@ -276,6 +280,14 @@ impl Tracer {
             let plain_entry = self.world.material(hit.material);
             if let Some(e) = plain_entry {
                 if let Material::Mist(mist) = e.material {
+                    let patterned = super::medium::patterned_mist(
+                        &self.world,
+                        mist,
+                        &hit,
+                        ray.dir,
+                        travelled + hit.t,
+                    );
+                    let mist = patterned.as_ref().unwrap_or(mist);
                     let before = medium.clone();
                     let fixed = self.cross_mist(&mut medium, mist, frame.front());
                     self.push_segment(&mut segments, &ray, hit.t, &fixed.unwrap_or(before));

@@ -187,42 +187,63 @@ fn single_scattering_matches_the_integral() {
 
 /// A spotlight pointing down through a mist cylinder around its beam, viewed from the
 /// side: the beam's pixels are brighter than the mist beside it.
+const SPOTLIGHT_SCENE: &str = "void spotlight spot 0 0 7 500 500 500 20 0 0 -1\n\
+     spot ring lamp 0 0 8 0 0 4 0 0 -1 0 .1\n\
+     void mist beam 1 lamp 0 0\n\
+     beam cylinder beamvol 0 0 7 0 0 4.01 0 0 -0.5 1.2\n\
+     beam ring beamtop 0 0 8 0 0 4.01 0 0 1 0 1.2\n\
+     beam ring beambot 0 0 8 0 0 -0.5 0 0 -1 0 1.2\n\
+     void plastic black 0 0 5 0 0 0 0 0\n\
+     black polygon floor 0 0 12 -10 -10 -1 10 -10 -1 10 10 -1 -10 10 -1\n";
+
+/// rpict of the spotlight scene from the side, 24x24, with `extra` options: the beam's
+/// green value at the centre and the largest beside it.
+fn spotlight_picture(dir: &Path, oct: &Path, extra: &[&str]) -> (f32, f32) {
+    let mut args = vec![
+        "-vtv", "-vp", "0", "-8", "2", "-vd", "0", "1", "0", "-vh", "40", "-vv", "40", "-x", "24",
+        "-y", "24", "-ab", "0", "-me", ".05", ".05", ".05", "-ma", "1", "1", "1", "-ms", ".3",
+        "-o", "out.hdr",
+    ];
+    args.extend(extra);
+    args.push(oct.to_str().unwrap());
+    let out = run_tool(RPICT, &args, dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let pic = Picture::read(dir.join("out.hdr")).unwrap();
+    let (w, h) = (pic.width, pic.height);
+    assert!(pic
+        .pixels
+        .iter()
+        .all(|p| p.iter().all(|c| c.is_finite() && *c >= 0.0)));
+    // The beam is the middle columns; the sides see only mist without a source.
+    let mid_row = h / 2;
+    let centre = pic.pixel(w / 2, mid_row)[1];
+    let side = pic.pixel(1, mid_row)[1].max(pic.pixel(w - 2, mid_row)[1]);
+    (centre, side)
+}
+
 #[test]
 fn spotlight_beam_shows_in_rpict() {
-    let mut scene = String::from(
-        "void spotlight spot 0 0 7 500 500 500 20 0 0 -1\n\
-         spot ring lamp 0 0 8 0 0 4 0 0 -1 0 .1\n\
-         void mist beam 1 lamp 0 0\n\
-         beam cylinder beamvol 0 0 7 0 0 4.01 0 0 -0.5 1.2\n\
-         beam ring beamtop 0 0 8 0 0 4.01 0 0 1 0 1.2\n\
-         beam ring beambot 0 0 8 0 0 -0.5 0 0 -1 0 1.2\n\
-         void plastic black 0 0 5 0 0 0 0 0\n\
-         black polygon floor 0 0 12 -10 -10 -1 10 -10 -1 10 10 -1 -10 10 -1\n",
+    let (dir, oct) = octree(SPOTLIGHT_SCENE);
+    let (centre, side) = spotlight_picture(dir.path(), &oct, &[]);
+    assert!(
+        centre > 0.0 && centre > 20.0 * side.max(1e-9),
+        "beam {centre}, beside {side}"
     );
-    scene += "";
-    let (dir, oct) = octree(&scene);
+}
+
+/// The same beam with volume photons: the photons add the light scattered more than once
+/// (and in the global medium beside the beam, which has no scattering sources), so the
+/// sides are lit now and the beam stays the brightest part.
+#[test]
+fn spotlight_beam_renders_with_volume_photons() {
+    let (dir, oct) = octree(SPOTLIGHT_SCENE);
     let out = run_tool(
-        RPICT,
+        MKPMAP,
         &[
-            "-vtv",
-            "-vp",
-            "0",
-            "-8",
-            "2",
-            "-vd",
-            "0",
-            "1",
-            "0",
-            "-vh",
-            "40",
-            "-vv",
-            "40",
-            "-x",
-            "24",
-            "-y",
-            "24",
-            "-ab",
-            "0",
             "-me",
             ".05",
             ".05",
@@ -231,10 +252,9 @@ fn spotlight_beam_shows_in_rpict() {
             "1",
             "1",
             "1",
-            "-ms",
-            ".3",
-            "-o",
-            "out.hdr",
+            "-apv",
+            "v.pm",
+            "20k",
             oct.to_str().unwrap(),
         ],
         dir.path(),
@@ -244,15 +264,13 @@ fn spotlight_beam_shows_in_rpict() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let pic = Picture::read(dir.path().join("out.hdr")).unwrap();
-    let (w, h) = (pic.width, pic.height);
-    // The beam is the middle columns; the sides see only mist without a source.
-    let mid_row = h / 2;
-    let centre = pic.pixel(w / 2, mid_row)[1];
-    let side = pic.pixel(1, mid_row)[1].max(pic.pixel(w - 2, mid_row)[1]);
+    let (plain, plain_side) = spotlight_picture(dir.path(), &oct, &[]);
+    // `-ap`: the map's type comes from its header.
+    let (centre, side) = spotlight_picture(dir.path(), &oct, &["-ap", "v.pm", "50"]);
+    eprintln!("beam {centre} (without photons {plain}), beside {side} (without {plain_side})");
     assert!(
-        centre > 0.0 && centre > 20.0 * side.max(1e-9),
-        "beam {centre}, beside {side}"
+        side > 0.0 && side > 10.0 * plain_side && centre > 5.0 * side && centre >= plain,
+        "beam {centre} (without photons {plain}), beside {side} (without {plain_side})"
     );
 }
 
@@ -377,8 +395,9 @@ fn volume_photons(path: &Path) -> Vec<radphoton_storage::Photon> {
 }
 
 /// A sphere light inside a mist cube 20 mean free paths from its black walls: every photon
-/// interacts 1/(1 - albedo) times on average before the medium absorbs it, so the stored
-/// flux is the source's flux over (1 - albedo), and the medium absorbs all of it.
+/// interacts 1/(1 - albedo) times on average before the medium absorbs it, and all but the
+/// first interaction (single scattering, the renderer's) store it, so the stored flux is
+/// the source's flux times albedo / (1 - albedo).
 #[test]
 fn volume_photons_balance_energy_in_a_closed_medium() {
     let (radius, le, albedo) = (0.05f64, 100.0f64, 0.5f64);
@@ -416,9 +435,9 @@ fn volume_photons_balance_energy_in_a_closed_medium() {
         .all(|p| p.pos.iter().all(|c| c.abs() <= 20.0)));
     let stored: f64 = photons.iter().map(|p| p.flux[1] as f64).sum();
     let source = le * std::f64::consts::PI * 4.0 * std::f64::consts::PI * radius * radius;
-    // About 10000 emissions each storing 2 on average with standard deviation
-    // sqrt(a)/(1-a) = 1.4: standard error 0.7 %; tolerance 4 %.
-    let expect = source / (1.0 - albedo);
+    // About 20000 emissions each storing 1 on average with standard deviation
+    // sqrt(a)/(1-a) = 1.4: standard error 1 %; tolerance 4 %.
+    let expect = source * albedo / (1.0 - albedo);
     assert!(
         (stored / expect - 1.0).abs() < 0.04,
         "stored {stored} vs {expect}"
@@ -465,4 +484,200 @@ fn volume_maps_need_a_medium_and_the_global_medium_serves() {
     assert!(g
         .iter()
         .all(|p| p.flags & radphoton_storage::PhotonFlags::VOLUME == 0));
+}
+
+/// A sphere light in a homogeneous isotropic medium (the global medium, extinction 1,
+/// albedo .5) inside a black cube 8 mean free paths from it. The global medium has no
+/// scattering sources, so the renderer's value along a ray is the volume photons'
+/// in-scattering alone (the -av term they replace is 0 here anyway): it must match the
+/// line integral of `albedo * sigma_t phi_ms / (4 pi)` with `phi_ms` the fluence of photons
+/// scattered at least once, from an independent random walk. A map that also stored first
+/// interactions (single scattering) would read about twice as high.
+#[test]
+fn volume_photons_give_the_multiple_scattering_of_a_homogeneous_medium() {
+    let (radius, le, albedo, half) = (0.05f64, 100.0f64, 0.5f64, 8.0f64);
+    let mut scene = format!(
+        "void light lamp 0 0 3 {le} {le} {le}\n\
+         lamp sphere bulb 0 0 4 0 0 0 {radius}\n\
+         void plastic black 0 0 5 0 0 0 0 0\n"
+    );
+    scene += &boxed("black", "walls", [-half; 3], [half; 3]);
+    let (dir, oct) = octree(&scene);
+    let o = oct.to_str().unwrap();
+    let medium = ["-me", "1", "1", "1", "-ma", ".5", ".5", ".5", "-mg", "0"];
+    let mut args = medium.to_vec();
+    args.extend(["-apv", "v.pm", "50k", o]);
+    let out = run_tool(MKPMAP, &args, dir.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Rays from (-3, 1, 0) along +x to the wall: 11 units, passing the light at distance 1.
+    let rays = 200;
+    let input = "-3 1 0 1 0 0\n".repeat(rays);
+    let mut args = vec!["-h", "-ab", "0", "-ms", ".2"];
+    args.extend(medium);
+    args.extend(["-apv", "v.pm", "50", o]);
+    let v = rtrace(&args, &input, dir.path());
+    assert_eq!(v.len(), rays);
+    let mean = v.iter().map(|c| c[1]).sum::<f64>() / rays as f64;
+    // Without the photons: the -av term only (0 by default).
+    let mut args = vec!["-h", "-ab", "0", "-ms", ".2"];
+    args.extend(medium);
+    args.push(o);
+    let plain = rtrace(&args, "-3 1 0 1 0 0\n", dir.path());
+    assert_eq!(plain[0], [0.0; 3]);
+
+    let flux = le * std::f64::consts::PI * 4.0 * std::f64::consts::PI * radius * radius;
+    let dr = 0.05;
+    // The reference walk is pmapbench's medium scene's (it shares no code with mkpmap).
+    let (density, _) = radphoton_tools::bench::suite::multiple_scatter_density(
+        200_000, radius, flux, albedo, half, dr,
+    );
+    let n = 20_000;
+    let mut reference = 0.0;
+    for k in 0..n {
+        let t = (k as f64 + 0.5) * 11.0 / n as f64;
+        let x = -3.0 + t;
+        let r = (x * x + 1.0f64).sqrt();
+        let d = density[((r / dr) as usize).min(density.len() - 1)];
+        reference += (-t).exp() * albedo * d / (4.0 * std::f64::consts::PI) * 11.0 / n as f64;
+    }
+    // Tolerance 8 %: each estimate has 50 photons (relative noise 1/sqrt(49) = 14 %), and
+    // the 16 points of a ray share photons, so the 200 rays average a few thousand
+    // independent ones (~2-3 %); the sphere of 50 photons smooths the fluence, curved near
+    // the light (the ball average of phi is phi (1 + R^2 laplacian(phi)/phi / 10): a few %
+    // high, growing with k: measured -0.7 %, +3.6 %, +5.9 % at k = 30, 50, 100); the
+    // reference walk's own noise over 200000 walks is below 1 %.
+    eprintln!("volume photons {mean} vs reference {reference}");
+    assert!(
+        (mean / reference - 1.0).abs() < 0.08,
+        "photons {mean} vs reference {reference}"
+    );
+}
+
+/// A shadow ray crossing a mist it did not start in loses the mist's absorption: the floor
+/// under an absorbing slab (extinction .5, albedo 0, 1 thick) between it and a sphere light
+/// receives exp(-.5) of the light's irradiance, the floor beside the slab all of it.
+#[test]
+fn shadow_rays_lose_the_absorption_of_the_mists_they_cross() {
+    let (radius, le, h) = (0.1f64, 100.0f64, 5.0f64);
+    let mut scene = format!(
+        "void light lamp 0 0 3 {le} {le} {le}\n\
+         lamp sphere bulb 0 0 4 0 0 {h} {radius}\n\
+         lamp sphere bulb2 0 0 4 20 0 {h} {radius}\n\
+         void plastic grey 0 0 5 .5 .5 .5 0 0\n\
+         grey polygon floor 0 0 12 -30 -30 0 30 -30 0 30 30 0 -30 30 0\n\
+         void mist slab 0 0 6 .5 .5 .5 0 0 0\n"
+    );
+    scene += &boxed("slab", "slab", [-2.0, -2.0, 1.0], [2.0, 2.0, 2.0]);
+    let (dir, oct) = octree(&scene);
+    let v = rtrace(
+        &["-h", "-I", "-ab", "0", oct.to_str().unwrap()],
+        "0 0 0 0 0 1\n20 0 0 0 0 1\n",
+        dir.path(),
+    );
+    // Each point sees its own light overhead and the other one 20 units away, whose shadow
+    // ray passes the slab by (at z 1..2 it is at |x| 4..8 or 12..16, the slab at |x| <= 2).
+    let e = |d: f64, cos: f64| std::f64::consts::PI * le * (radius / d).powi(2) * cos;
+    let far = (20.0f64 * 20.0 + h * h).sqrt();
+    let other = e(far, h / far);
+    let under = e(h, 1.0) * (-0.5f64).exp() + other;
+    let beside = e(h, 1.0) + other;
+    // Tolerance 1 %: the sphere's sampling (RADIANCE's solid angle rule) is within 0.5 %.
+    assert!(
+        (v[0][1] / under - 1.0).abs() < 0.01,
+        "under the slab {:?} vs {under}",
+        v[0]
+    );
+    assert!(
+        (v[1][1] / beside - 1.0).abs() < 0.01,
+        "beside {:?} vs {beside}",
+        v[1]
+    );
+    assert!(v[0][1] < 0.7 * v[1][1]);
+}
+
+/// A mist naming a relayed source (`mirror>bulb`) scatters the light of the bulb's image in
+/// the mirror (with `-dr 1`), as much as a real bulb of the mirror's reflectance times the
+/// radiance at the image's place would: the same line of sight through the same mist. (The
+/// bulb stands off the line of sight's plane so that it does not shadow its own image.)
+#[test]
+fn relayed_source_names_scatter_the_image_of_the_source() {
+    let relayed = format!(
+        "void light lamp 0 0 3 100 100 100\n\
+         lamp sphere bulb 0 0 4 0 2 2 .1\n\
+         void mirror silver 0 0 3 .8 .8 .8\n\
+         silver polygon floor_mirror 0 0 12 -10 -10 0 10 -10 0 10 10 0 -10 10 0\n\
+         void mist fog 1 floor_mirror>bulb 0 6 .1 .1 .1 1 1 1\n{}",
+        boxed("fog", "fogbox", [-3.0, -3.0, 0.5], [3.0, 3.0, 4.0])
+    );
+    let real = format!(
+        "void light lamp 0 0 3 80 80 80\n\
+         lamp sphere bulb 0 0 4 0 2 -2 .1\n\
+         void mist fog 1 bulb 0 6 .1 .1 .1 1 1 1\n{}",
+        boxed("fog", "fogbox", [-3.0, -3.0, 0.5], [3.0, 3.0, 4.0])
+    );
+    let rays = 400;
+    let input = "-5 0 3 1 0 0\n".repeat(rays);
+    let run = |scene: &str, dr: &str| {
+        let (dir, oct) = octree(scene);
+        let v = rtrace(
+            &[
+                "-h",
+                "-ab",
+                "0",
+                "-ms",
+                ".4",
+                "-dr",
+                dr,
+                oct.to_str().unwrap(),
+            ],
+            &input,
+            dir.path(),
+        );
+        let vals: Vec<f64> = v.iter().map(|c| c[1]).collect();
+        let mean = vals.iter().sum::<f64>() / rays as f64;
+        let var = vals.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (rays - 1) as f64;
+        (mean, (var / rays as f64).sqrt())
+    };
+    let (image, se_image) = run(&relayed, "1");
+    let (without, _) = run(&relayed, "0");
+    let (bulb, se_bulb) = run(&real, "0");
+    assert_eq!(without, 0.0, "no virtual sources, no relayed scattering");
+    // Tolerance: 5 standard errors of the difference (both are unbiased estimates of the
+    // same integral) plus 2 % for the two sphere samplings.
+    let tol = 5.0 * (se_image * se_image + se_bulb * se_bulb).sqrt() + 0.02 * bulb;
+    assert!(
+        image > 0.0 && (image - bulb).abs() < tol,
+        "image {image} +- {se_image}, real bulb {bulb} +- {se_bulb}"
+    );
+}
+
+/// A mist modified by a pattern: its extinction is scaled by the pattern's value where the
+/// ray crosses the boundary (RADIANCE's `m_mist`), here a constant .5 (brightfunc A1), so a
+/// view ray through the 2-thick slab keeps exp(-.5 * .5 * 2).
+#[test]
+fn mist_patterns_scale_the_extinction() {
+    let mut scene = String::from(
+        "void glow white_glow 0 0 4 1 1 1 0\n\
+         white_glow polygon backdrop 0 0 12 -50 -50 -10 50 -50 -10 50 50 -10 -50 50 -10\n\
+         void brightfunc half 2 A1 . 0 1 .5\n\
+         half mist slab 0 0 6 .5 .5 .5 0 0 0\n",
+    );
+    scene += &boxed("slab", "slab", [-5.0, -5.0, -1.0], [5.0, 5.0, 1.0]);
+    let (dir, oct) = octree(&scene);
+    let v = rtrace(
+        &["-h", "-ab", "0", oct.to_str().unwrap()],
+        "0 0 5 0 0 -1\n",
+        dir.path(),
+    );
+    // Deterministic: 0.1 % for the output's rounding.
+    let expect = (-0.5f64).exp();
+    assert!(
+        (v[0][1] / expect - 1.0).abs() < 1e-3,
+        "{:?} vs {expect}",
+        v[0]
+    );
 }
