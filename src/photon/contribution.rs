@@ -209,9 +209,7 @@ fn source_of_range(tracer: &PathTracer<'_>, from: u64, to: u64) -> Vec<u64> {
 /// The source path `i` is emitted from (the same draw `PathTracer::trace` makes).
 fn source_of(tracer: &PathTracer<'_>, i: u64) -> Option<usize> {
     let mut rng = stream(tracer.seed, PHOTON_DOMAIN, i);
-    let e = tracer
-        .emission()
-        .emit(tracer.world, i, &mut rng, &mut None);
+    let e = tracer.emission().emit(tracer.world, i, &mut rng, &mut None);
     (e.flux.avg() > 0.0).then_some(e.source)
 }
 

@@ -1,11 +1,11 @@
 //! Integration tests: the command-line programs run on small scenes, as a user would.
 //! (Registered as a test of the `radphoton-tools` package so the binaries are at hand.)
 
-mod common;
 mod aft_and_flush;
 mod bias;
 mod brdf_materials;
 mod caustic_analytic;
+mod common;
 mod contribution_maps;
 mod direct_maps;
 mod extremes;
