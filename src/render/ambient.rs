@@ -225,6 +225,7 @@ impl Tracer {
                     clip: st.clip.clone(),
                     medium: st.medium.clone(),
                     aft: f64::INFINITY,
+                    eye_dist: st.eye_dist,
                 };
                 let (v, length) = self.radiance(hit.spawn_ray(dir), &child, rng);
                 strata.values[i * np + j] = v * scale;

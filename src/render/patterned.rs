@@ -17,7 +17,7 @@ use crate::world::MaterialEntry;
 
 impl Tracer {
     /// The outcome of a hit with a patterned, textured or mixed modifier chain.
-    /// `dist_from_eye` is RADIANCE's `T` (here: the distance along this ray's passes).
+    /// `dist_from_eye` is RADIANCE's `T`: the distance along the ray tree from the eye.
     pub(super) fn shade_modified(
         &self,
         hit: &Hit,

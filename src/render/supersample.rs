@@ -103,6 +103,7 @@ impl Tracer {
             clip: st.clip.clone(),
             medium: st.medium.clone(),
             aft: f64::INFINITY,
+            eye_dist: st.eye_dist,
         };
         let (v, _) = self.radiance(hit.spawn_ray(dir), &child, rng);
         v * scale

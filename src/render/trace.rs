@@ -57,6 +57,10 @@ pub(crate) struct RayState {
     /// continuations (transmitted, refracted, passing) keep the rest of it, as RADIANCE's
     /// `rmax`, so the plane clips the whole straight path.
     pub aft: f64,
+    /// Distance along the ray tree from the eye: to the ray's origin while it is traced, to
+    /// the hit while that is shaded (RADIANCE's `raydist(r, PRIMARY)`, the `T` of function
+    /// files).
+    pub eye_dist: f64,
 }
 
 impl RayState {
@@ -71,6 +75,7 @@ impl RayState {
             clip: ClipSet::default(),
             medium: MediumState::global(medium),
             aft: f64::INFINITY,
+            eye_dist: 0.0,
         }
     }
 }
@@ -271,12 +276,18 @@ impl Tracer {
                 continue;
             }
             let frame = shading_frame(&hit, ray.dir);
-            // What is shaded here sees the rest of the aft distance beyond the hit.
-            let st_aft = aft.is_finite().then(|| RayState {
-                aft: aft - travelled - hit.t,
+            // What is shaded here sees the rest of the aft distance beyond the hit, and
+            // the distance from the eye to the hit.
+            let st_hit = RayState {
+                aft: if aft.is_finite() {
+                    aft - travelled - hit.t
+                } else {
+                    aft
+                },
+                eye_dist: st.eye_dist + travelled + hit.t,
                 ..st.clone()
-            });
-            let st = st_aft.as_ref().unwrap_or(st);
+            };
+            let st = &st_hit;
             let plain_entry = self.world.material(hit.material);
             if let Some(e) = plain_entry {
                 if let Material::Mist(mist) = e.material {
@@ -285,7 +296,7 @@ impl Tracer {
                         mist,
                         &hit,
                         ray.dir,
-                        travelled + hit.t,
+                        st.eye_dist,
                     );
                     let mist = patterned.as_ref().unwrap_or(mist);
                     let before = medium.clone();
@@ -298,7 +309,7 @@ impl Tracer {
             }
             // Patterns, textures and mixtures (patterned.rs); plain hits go on below.
             let modified = (!self.world.is_plain(hit.material))
-                .then(|| self.shade_modified(&hit, &frame, travelled + hit.t, st, rng, &mut clip));
+                .then(|| self.shade_modified(&hit, &frame, st.eye_dist, st, rng, &mut clip));
             let mut entry = match modified {
                 Some(_) => None,
                 None => plain_entry,
@@ -443,7 +454,7 @@ impl Tracer {
         let shade = material.shade_with_ray(
             frame,
             &self.shade_params,
-            &crate::modifier::ray_vars(hit, frame.dir, hit.t),
+            &crate::modifier::ray_vars(hit, frame.dir, st.eye_dist),
         );
         match shade {
             Shade::PassThrough => Outcome::Pass,
@@ -496,6 +507,7 @@ impl Tracer {
                     SpawnKind::Transmitted | SpawnKind::Refracted => st.aft,
                     _ => f64::INFINITY,
                 },
+                eye_dist: st.eye_dist,
             };
             let (v, len) = self.radiance(hit.spawn_ray(r.dir), &child, rng);
             value += v * r.weight * scale;

@@ -132,6 +132,27 @@ fn brightfunc_chains_multiply_and_argument_values_are_seen() {
 }
 
 #[test]
+fn t_is_the_distance_from_the_eye_over_the_ray_tree() {
+    // brightfunc T scales the floor's .1 grey: straight down from height 1 T = 1; up to a
+    // mirror at height 2 and back down T = 1 + 2 = 3 (RADIANCE's raydist over the parents).
+    let scene = format!(
+        "void brightfunc by_t 2 T . 0 0\n\
+         by_t plastic grey 0 0 5 .1 .1 .1 0 0\n\
+         void mirror glossy 0 0 3 1 1 1\n\
+         glossy polygon ceiling 0 0 12 -10 -10 2 -10 10 2 10 10 2 10 -10 2\n{}",
+        floor("grey", "floor", 0.0)
+    );
+    let v = trace(
+        &scene,
+        &[],
+        AMBIENT,
+        &[down(0.0, 0.0), [0.0, 0.0, 1.0, 0.0, 0.0, 1.0]],
+    );
+    assert_rgb(&v[0], [0.1; 3], PRINTED, "T straight down");
+    assert_rgb(&v[1], [0.3; 3], PRINTED, "T via the mirror");
+}
+
+#[test]
 fn mixfunc_splits_between_materials_and_void() {
     // x > 0: all red; x < 0: a quarter red, three quarters blue. The half-void mixture
     // (y > 20) lets half the ray through to a grey floor below.

@@ -27,9 +27,30 @@ pub const PRECOMPUTED_BIAS_MAX: f64 = 0.10;
 /// Largest relative RMS and largest single error of the Classic renderer on its analytic
 /// checks (the furnace truncated at `-ab` bounces, the plane's direct light): the wall's
 /// radiance is uniform, so only the sampling of the sphere source remains (measured: RMS
-/// 5e-4, max 5e-3 over 200 sensors).
+/// 5e-4, max 5e-3 over 200 sensors). A sensor whose hemisphere holds the small lamp may
+/// also be off by one ambient stratum's share (a stratum's one sample hits the lamp or
+/// misses it), so the largest single error allowed is `CLASSIC_MAX` plus that share
+/// ([`classic_max`]): 3.7 % at `-ad 32` (27 strata), 0.4 % at `-ad 256`.
 pub const CLASSIC_RMS_MAX: f64 = 0.002;
 pub const CLASSIC_MAX: f64 = 0.01;
+
+/// The largest single Classic error allowed for the options `value` (see [`CLASSIC_MAX`]).
+pub fn classic_max(value: &str) -> f64 {
+    let words: Vec<&str> = value.split_whitespace().collect();
+    let divisions = words
+        .windows(2)
+        .find(|w| w[0] == "-ad")
+        .and_then(|w| w[1].parse::<f64>().ok());
+    match divisions {
+        // RADIANCE's stratification: sqrt(ad / pi) rows by pi times as many columns.
+        Some(ad) if ad >= 1.0 => {
+            let rows = ((ad / std::f64::consts::PI).sqrt() + 0.5).floor().max(1.0);
+            let cols = (std::f64::consts::PI * rows + 0.5).floor().max(1.0);
+            CLASSIC_MAX + 1.0 / (rows * cols)
+        }
+        _ => CLASSIC_MAX,
+    }
+}
 /// Largest relative RMS error of a k-photon estimate at the sensors, as a multiple of
 /// `1/sqrt(k)`: the disc estimate over k photons of a uniform density has a relative standard
 /// deviation of `1/sqrt(k-1)` (measured: 0.7-1.0 x `1/sqrt(k)` at k = 20..800, the map's
@@ -59,15 +80,16 @@ pub fn check(rows: &[Row]) -> Vec<String> {
             if r.status.starts_with("known issue") {
                 continue;
             }
+            let max_bound = classic_max(&r.value);
             match r.irradiance {
-                Some(e) if e.rms <= CLASSIC_RMS_MAX && e.max <= CLASSIC_MAX => {}
+                Some(e) if e.rms <= CLASSIC_RMS_MAX && e.max <= max_bound => {}
                 Some(e) => broken.push(format!(
                     "{}: Classic error {:.3} % RMS, {:.3} % max (bounds {:.1} %, {:.1} %)",
                     name(r),
                     100.0 * e.rms,
                     100.0 * e.max,
                     100.0 * CLASSIC_RMS_MAX,
-                    100.0 * CLASSIC_MAX
+                    100.0 * max_bound
                 )),
                 None => broken.push(format!("{}: no Classic result", name(r))),
             }
@@ -139,6 +161,14 @@ mod tests {
             noise: None,
             samples: 1,
         })
+    }
+
+    #[test]
+    fn classic_max_allows_one_ambient_stratum() {
+        // -ad 32: 3 rows x 9 columns; -ad 256: 9 x 28; no -ad: the plain bound.
+        assert!((classic_max("-ab 2 -ad 32 -as 0") - (CLASSIC_MAX + 1.0 / 27.0)).abs() < 1e-12);
+        assert!((classic_max("-ab 2 -ad 256") - (CLASSIC_MAX + 1.0 / 252.0)).abs() < 1e-12);
+        assert_eq!(classic_max("-ab 0"), CLASSIC_MAX);
     }
 
     fn row(knob: &str, map: Option<ErrorStats>, irr: Option<ErrorStats>, status: &str) -> Row {

@@ -174,9 +174,9 @@ pub fn furnace(rho: f64, sensor_count: usize) -> Scene {
         .collect();
     // -ab 2 -ad 256 with the default -dt 0.03 read 1 + rho instead of 1 + rho + rho^2 until
     // the direct calculation tested at least one source per hit (fixed 2026-12-14); it is
-    // bounded now like the rest. -ad 32 runs with -as 0: with RADIANCE's default -as 512
-    // on only 32 divisions a few sensors near the lamp's shadow come out 3-4 % off
-    // (mean still unbiased, docs/pmapbench.md), which the super-sampling work must look at.
+    // bounded now like the rest. At -ad 32 (27 strata) a sensor whose hemisphere holds the
+    // lamp is off by up to one stratum's share, 3.7 %, with or without -as: the check's
+    // largest-error bound allows that share (`classic_max`).
     let classic = [
         ("-ab 1 -ad 256", true),
         ("-ab 2 -ad 32 -as 0", true),
