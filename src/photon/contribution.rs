@@ -17,7 +17,6 @@
 //! negligible flux) are skipped with a warning.
 
 use super::distribute::{DistribError, DistribParams, DistribReport, MapOutcome};
-use super::emission::{EmissionError, EmissionPlan};
 use super::trace::{Deposit, PathEnd, PathTracer, PHOTON_DOMAIN};
 use super::{MapRequest, Slot, SLOTS};
 use crate::sampling::stream;
@@ -50,27 +49,9 @@ pub fn run(
     if request.path.exists() && !params.overwrite {
         return Err(DistribError::Exists(request.path.clone()));
     }
-    let ports = super::port::collect(world, &params.ports)?;
-    let plan =
-        EmissionPlan::build(world, &ports, &params.emission, params.seed).map_err(|e| match e {
-            EmissionError::NoFlux => DistribError::NoFlux,
-            EmissionError::NoPortFlux => DistribError::NoPortFlux,
-            e => DistribError::Emission(e),
-        })?;
-    for w in plan.warnings() {
-        log(&format!("warning - {w}"));
-    }
-    let mut tracer = PathTracer::with_plan(world, params.seed, params.shade, plan);
-    tracer.max_bounces = params.max_bounces;
-    tracer.max_distance = params.max_distance;
-    tracer.wants = [false; SLOTS];
-    tracer.wants[Slot::Global as usize] = true;
-    tracer.volume = super::volume::VolumeTracing::new(world, &params.medium);
-    tracer.receivers = params.receivers.clone();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(params.threads.max(1))
-        .build()
-        .map_err(|e| DistribError::Pool(e.to_string()))?;
+    let mut wants = [false; SLOTS];
+    wants[Slot::Global as usize] = true;
+    let (tracer, pool) = super::distribute::prepare(world, params, wants, log, start)?;
     pool.install(|| distribute(world, params, request, &tracer, log, start))
 }
 

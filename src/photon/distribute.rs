@@ -279,20 +279,16 @@ impl Progress {
     }
 }
 
-/// Builds the requested maps. `log` receives progress lines and warnings.
-pub fn run(
-    world: &World,
+/// What every distribution starts from: the emission plan (ports, partitions; its warnings
+/// logged), a path tracer with the transport limits, media and receivers of `params` that
+/// stores only the slots `wants` names, and the thread pool of `-n`.
+pub(super) fn prepare<'w>(
+    world: &'w World,
     params: &DistribParams,
-    requests: &[MapRequest],
+    wants: [bool; SLOTS],
     log: &(dyn Fn(&str) + Sync),
-) -> Result<DistribReport, DistribError> {
-    let start = Instant::now();
-    let slots = slot_requests(requests)?;
-    for r in requests {
-        if r.path.exists() && !params.overwrite {
-            return Err(DistribError::Exists(r.path.clone()));
-        }
-    }
+    start: Instant,
+) -> Result<(PathTracer<'w>, rayon::ThreadPool), DistribError> {
     let ports = super::port::collect(world, &params.ports)?;
     let plan =
         EmissionPlan::build(world, &ports, &params.emission, params.seed).map_err(|e| match e {
@@ -314,16 +310,35 @@ pub fn run(
     let mut tracer = PathTracer::with_plan(world, params.seed, params.shade, plan);
     tracer.max_bounces = params.max_bounces;
     tracer.max_distance = params.max_distance;
-    tracer.wants = [false; SLOTS];
+    tracer.wants = wants;
     tracer.volume = super::volume::VolumeTracing::new(world, &params.medium);
     tracer.receivers = params.receivers.clone();
-    for s in Slot::ALL {
-        tracer.wants[s as usize] = slots[s as usize].is_some();
-    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(params.threads.max(1))
         .build()
         .map_err(|e| DistribError::Pool(e.to_string()))?;
+    Ok((tracer, pool))
+}
+
+/// Builds the requested maps. `log` receives progress lines and warnings.
+pub fn run(
+    world: &World,
+    params: &DistribParams,
+    requests: &[MapRequest],
+    log: &(dyn Fn(&str) + Sync),
+) -> Result<DistribReport, DistribError> {
+    let start = Instant::now();
+    let slots = slot_requests(requests)?;
+    for r in requests {
+        if r.path.exists() && !params.overwrite {
+            return Err(DistribError::Exists(r.path.clone()));
+        }
+    }
+    let mut wants = [false; SLOTS];
+    for s in Slot::ALL {
+        wants[s as usize] = slots[s as usize].is_some();
+    }
+    let (tracer, pool) = prepare(world, params, wants, log, start)?;
     let progress = Progress {
         emitted: AtomicU64::new(0),
         stored: Default::default(),

@@ -81,3 +81,25 @@ pub fn scene_octree(scene: &str) -> (tempfile::TempDir, PathBuf) {
     std::fs::write(&oct, &out.stdout).unwrap();
     (dir, oct)
 }
+
+/// An inward-facing axis-aligned cube `[0, s]^3` of material `m` (genbox -i).
+pub fn inward_box(m: &str, s: f64) -> String {
+    let faces = [
+        // floor (normal +z), ceiling (-z), walls.
+        [[0.0, 0.0, 0.0], [s, 0.0, 0.0], [s, s, 0.0], [0.0, s, 0.0]],
+        [[0.0, 0.0, s], [0.0, s, s], [s, s, s], [s, 0.0, s]],
+        [[0.0, 0.0, 0.0], [0.0, s, 0.0], [0.0, s, s], [0.0, 0.0, s]],
+        [[s, 0.0, 0.0], [s, 0.0, s], [s, s, s], [s, s, 0.0]],
+        [[0.0, 0.0, 0.0], [0.0, 0.0, s], [s, 0.0, s], [s, 0.0, 0.0]],
+        [[0.0, s, 0.0], [s, s, 0.0], [s, s, s], [0.0, s, s]],
+    ];
+    let mut out = String::new();
+    for (i, f) in faces.iter().enumerate() {
+        out += &format!("{m} polygon face{i}\n0\n0\n12");
+        for v in f {
+            out += &format!(" {} {} {}", v[0], v[1], v[2]);
+        }
+        out += "\n";
+    }
+    out
+}

@@ -2,7 +2,7 @@
 //! photons whatever its flux, the map's flux is the scene's indirect flux, and `rtrace`
 //! renders it as a global map.
 
-use crate::common::{run_tool_with_input, scene_octree};
+use crate::common::{inward_box, run_tool_with_input, scene_octree};
 use radphoton_storage::{CacheOptions, MapKind, PhotonMap};
 use std::path::Path;
 use std::process::Output;
@@ -16,23 +16,8 @@ fn text(o: &Output) -> String {
 
 /// A closed 2 m grey cube with a bright and a 50 times dimmer lamp.
 fn two_lamp_room() -> String {
-    let s = 2.0;
-    let faces = [
-        [[0.0, 0.0, 0.0], [s, 0.0, 0.0], [s, s, 0.0], [0.0, s, 0.0]],
-        [[0.0, 0.0, s], [0.0, s, s], [s, s, s], [s, 0.0, s]],
-        [[0.0, 0.0, 0.0], [0.0, s, 0.0], [0.0, s, s], [0.0, 0.0, s]],
-        [[s, 0.0, 0.0], [s, 0.0, s], [s, s, s], [s, s, 0.0]],
-        [[0.0, 0.0, 0.0], [0.0, 0.0, s], [s, 0.0, s], [s, 0.0, 0.0]],
-        [[0.0, s, 0.0], [s, s, 0.0], [s, s, s], [0.0, s, s]],
-    ];
     let mut out = "void plastic grey\n0\n0\n5 0.5 0.5 0.5 0 0\n".to_string();
-    for (i, f) in faces.iter().enumerate() {
-        out += &format!("grey polygon face{i}\n0\n0\n12");
-        for v in f {
-            out += &format!(" {} {} {}", v[0], v[1], v[2]);
-        }
-        out += "\n";
-    }
+    out += &inward_box("grey", 2.0);
     out += "void light bright\n0\n0\n3 100 100 100\nbright sphere lamp1\n0\n0\n4 0.6 1 1.6 0.05\n";
     out += "void light dim\n0\n0\n3 2 2 2\ndim sphere lamp2\n0\n0\n4 1.4 1 1.6 0.05\n";
     out

@@ -2,7 +2,7 @@
 //! irradiance replaces source sampling, checked on the infinite plane under a point source
 //! (`E = pi L r^2 h / d^3`), and the errors and combinations around it.
 
-use crate::common::{run_tool_with_input, scene_octree};
+use crate::common::{inward_box, run_tool_with_input, scene_octree};
 use std::f64::consts::PI;
 use std::path::Path;
 use std::process::Output;
@@ -228,26 +228,4 @@ fn direct_and_global_maps_render_together() {
         (photons / classic - 1.0).abs() < bound,
         "photon maps {photons} vs classic {classic} (bound {bound})"
     );
-}
-
-/// An inward-facing axis-aligned cube `[0, s]^3` of material `m` (genbox -i).
-fn inward_box(m: &str, s: f64) -> String {
-    let faces = [
-        // floor (normal +z), ceiling (-z), walls.
-        [[0.0, 0.0, 0.0], [s, 0.0, 0.0], [s, s, 0.0], [0.0, s, 0.0]],
-        [[0.0, 0.0, s], [0.0, s, s], [s, s, s], [s, 0.0, s]],
-        [[0.0, 0.0, 0.0], [0.0, s, 0.0], [0.0, s, s], [0.0, 0.0, s]],
-        [[s, 0.0, 0.0], [s, 0.0, s], [s, s, s], [s, s, 0.0]],
-        [[0.0, 0.0, 0.0], [0.0, 0.0, s], [s, 0.0, s], [s, 0.0, 0.0]],
-        [[0.0, s, 0.0], [s, s, 0.0], [s, s, s], [0.0, s, s]],
-    ];
-    let mut out = String::new();
-    for (i, f) in faces.iter().enumerate() {
-        out += &format!("{m} polygon face{i}\n0\n0\n12");
-        for v in f {
-            out += &format!(" {} {} {}", v[0], v[1], v[2]);
-        }
-        out += "\n";
-    }
-    out
 }

@@ -3,7 +3,7 @@
 //! against the Monte Carlo renderer; without the receiver the estimate is low, as the man
 //! page warns. Rendering sees through the receiver.
 
-use crate::common::{run_tool_with_input, scene_octree};
+use crate::common::{inward_box, run_tool_with_input, scene_octree};
 use std::path::Path;
 use std::process::Output;
 
@@ -20,23 +20,8 @@ fn text(o: &Output) -> String {
 /// A closed 2 m cube of grey plastic (faces inward), a lamp under the ceiling, and (with
 /// `sensor`) an antimatter receiver plane at workplane height 0.8 facing up.
 fn room(sensor: bool) -> String {
-    let s = 2.0;
-    let faces = [
-        [[0.0, 0.0, 0.0], [s, 0.0, 0.0], [s, s, 0.0], [0.0, s, 0.0]],
-        [[0.0, 0.0, s], [0.0, s, s], [s, s, s], [s, 0.0, s]],
-        [[0.0, 0.0, 0.0], [0.0, s, 0.0], [0.0, s, s], [0.0, 0.0, s]],
-        [[s, 0.0, 0.0], [s, 0.0, s], [s, s, s], [s, s, 0.0]],
-        [[0.0, 0.0, 0.0], [0.0, 0.0, s], [s, 0.0, s], [s, 0.0, 0.0]],
-        [[0.0, s, 0.0], [s, s, 0.0], [s, s, s], [0.0, s, s]],
-    ];
     let mut out = format!("void plastic grey\n0\n0\n5 {RHO} {RHO} {RHO} 0 0\n");
-    for (i, f) in faces.iter().enumerate() {
-        out += &format!("grey polygon face{i}\n0\n0\n12");
-        for v in f {
-            out += &format!(" {} {} {}", v[0], v[1], v[2]);
-        }
-        out += "\n";
-    }
+    out += &inward_box("grey", 2.0);
     out += "void light lamp\n0\n0\n3 100 100 100\nlamp sphere bulb\n0\n0\n4 1 1 1.6 0.05\n";
     if sensor {
         out += "void antimatter sensor\n1 void\n0\n0\n\
