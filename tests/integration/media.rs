@@ -555,6 +555,32 @@ fn volume_photons_give_the_multiple_scattering_of_a_homogeneous_medium() {
         (mean / reference - 1.0).abs() < 0.08,
         "photons {mean} vs reference {reference}"
     );
+
+    // The same through `-apvb` (bandwidth chosen between 30 and 100) and `-apvt`.
+    let run = |map_args: &[&str]| {
+        let mut args = vec!["-h", "-ab", "0", "-ms", ".2"];
+        args.extend(medium);
+        args.extend_from_slice(map_args);
+        args.push(o);
+        rtrace(&args, &input, dir.path())
+    };
+    let compensated = run(&["-apvb", "v.pm", "30", "100"]);
+    let mean_b = compensated.iter().map(|c| c[1]).sum::<f64>() / rays as f64;
+    // Tolerance as above: the fixed bandwidths it chooses between read -0.7 % (30) to +5.9 %
+    // (100), so the compensated mean lies within that span plus the same noise.
+    assert!(
+        (mean_b / reference - 1.0).abs() < 0.08,
+        "-apvb {mean_b} vs reference {reference}"
+    );
+    // A threshold far below every density here caps no radius: the same values; one far
+    // above every density makes every estimate short (fewer photons): different values.
+    let low = run(&["-apv", "v.pm", "50", "-apvt", "1e-12"]);
+    assert_eq!(low, v, "-apvt below every density changed the estimates");
+    let high = run(&["-apv", "v.pm", "50", "-apvt", "1e12"]);
+    assert!(high
+        .iter()
+        .all(|c| c.iter().all(|x| x.is_finite() && *x >= 0.0)));
+    assert_ne!(high, v, "-apvt above every density changed nothing");
 }
 
 /// A shadow ray crossing a mist it did not start in loses the mist's absorption: the floor
