@@ -390,6 +390,32 @@ impl World {
         self.material_in(table, index)
     }
 
+    /// Calls `f` once for every compiled material primitive of every table (the top scene,
+    /// the instanced scenes, the meshes), with its table and index.
+    pub fn for_each_material(&self, f: &mut dyn FnMut(TableId, ObjIndex, &Material)) {
+        let mut visit = |table: TableId, count: usize| {
+            for i in 0..count {
+                let i = i as ObjIndex;
+                if let Some(e) = self.material_in(table, i) {
+                    if e.index == i {
+                        f(table, i, e.material);
+                    }
+                }
+            }
+        };
+        visit(TableId::Scene(0), self.scene.len());
+        let mut id = 1;
+        while let Some(inner) = self.geometry.instanced_scene(id) {
+            visit(TableId::Scene(id), inner.len());
+            id += 1;
+        }
+        let mut id = 0;
+        while let Some(mesh) = self.geometry.mesh(id) {
+            visit(TableId::Mesh(id), mesh.modifiers.len());
+            id += 1;
+        }
+    }
+
     /// The material that modifier `index` of `table` resolves to (alternates, antimatter).
     pub fn material_in(&self, table: TableId, index: ObjIndex) -> Option<MaterialEntry<'_>> {
         let (target, material) = self.table(table)?.lookup(index)?;

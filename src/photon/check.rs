@@ -4,8 +4,7 @@
 
 use super::MapRequest;
 use crate::material::Material;
-use crate::scene::ObjIndex;
-use crate::world::{TableId, World};
+use crate::world::World;
 use radphoton_storage::MapKind;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -30,7 +29,7 @@ pub fn materials(world: &World, requests: &[MapRequest]) -> Result<(), CheckErro
     let mut diffuse = false;
     let mut specular = false;
     let mut unsupported = None;
-    for_each_material(world, &mut |m| {
+    world.for_each_material(&mut |_, _, m| {
         diffuse |= m.has_diffuse();
         specular |= m.has_specular();
         if let Material::BrdfFunc(b) = m {
@@ -68,28 +67,4 @@ pub fn media(
         return Err(CheckError::Volume);
     }
     Ok(())
-}
-
-/// Every compiled material of the top scene, the instanced scenes and the meshes.
-fn for_each_material(world: &World, f: &mut dyn FnMut(&Material)) {
-    let mut visit = |table: TableId, count: usize| {
-        for i in 0..count {
-            if let Some(e) = world.material_in(table, i as ObjIndex) {
-                if e.index == i as ObjIndex {
-                    f(e.material);
-                }
-            }
-        }
-    };
-    visit(TableId::Scene(0), world.scene.len());
-    let mut id = 1;
-    while let Some(inner) = world.geometry.instanced_scene(id) {
-        visit(TableId::Scene(id), inner.len());
-        id += 1;
-    }
-    let mut id = 0;
-    while let Some(mesh) = world.geometry.mesh(id) {
-        visit(TableId::Mesh(id), mesh.modifiers.len());
-        id += 1;
-    }
 }

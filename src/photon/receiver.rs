@@ -43,7 +43,7 @@ impl Receivers {
             return Ok(found);
         }
         let mut error = None;
-        visit_materials(world, &mut |table, index, material| {
+        world.for_each_material(&mut |table, index, material| {
             let name = world.name_in(table, index);
             if !names.iter().any(|n| n == name) {
                 return;
@@ -76,31 +76,6 @@ impl Receivers {
     /// and the photon enters it (arrives on its front).
     pub fn receives(&self, entry: &MaterialEntry<'_>, front: bool) -> bool {
         front && !self.modifiers.is_empty() && self.modifiers.contains(&(entry.table, entry.index))
-    }
-}
-
-/// Every compiled material primitive of every table, once.
-fn visit_materials(world: &World, f: &mut dyn FnMut(TableId, ObjIndex, &Material)) {
-    let mut visit = |table: TableId, count: usize| {
-        for i in 0..count {
-            let i = i as ObjIndex;
-            if let Some(e) = world.material_in(table, i) {
-                if e.index == i {
-                    f(table, i, e.material);
-                }
-            }
-        }
-    };
-    visit(TableId::Scene(0), world.scene.len());
-    let mut id = 1;
-    while let Some(inner) = world.geometry.instanced_scene(id) {
-        visit(TableId::Scene(id), inner.len());
-        id += 1;
-    }
-    let mut id = 0;
-    while let Some(mesh) = world.geometry.mesh(id) {
-        visit(TableId::Mesh(id), mesh.modifiers.len());
-        id += 1;
     }
 }
 
