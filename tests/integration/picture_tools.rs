@@ -1,10 +1,10 @@
 //! getinfo, pfilt, pcompare and pvalue on small synthetic pictures, and on the peer
 //! suite's RADIANCE-written reference pictures when they are present.
 
-use crate::common::{peer_dir, run_tool};
+use crate::common::{peer_dir, run_tool, run_tool_with_input};
 use radphoton::picture::Picture;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 const GETINFO: &str = env!("CARGO_BIN_EXE_getinfo");
 const PFILT: &str = env!("CARGO_BIN_EXE_pfilt");
@@ -35,27 +35,6 @@ fn check(o: Output, what: &str) -> Output {
         String::from_utf8_lossy(&o.stderr)
     );
     o
-}
-
-/// Runs a tool with `input` on standard input.
-fn run_with_input(exe: &str, args: &[&str], input: &[u8], dir: &Path) -> Output {
-    use std::io::Write;
-    let mut child = Command::new(exe)
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let data = input.to_vec();
-    let feeder = std::thread::spawn(move || {
-        let _ = stdin.write_all(&data);
-    });
-    let out = child.wait_with_output().unwrap();
-    feeder.join().unwrap();
-    out
 }
 
 /// A `w` x `h` picture whose value is `f(x, y)` (x from the left, y from the top).
@@ -97,14 +76,14 @@ fn getinfo_prints_headers_and_dimensions() {
     // -a adds lines; - strips the header; the picture survives both.
     let bytes = std::fs::read(&p).unwrap();
     let o = check(
-        run_with_input(GETINFO, &["-a", "EXPOSURE=2"], &bytes, dir.path()),
+        run_tool_with_input(GETINFO, &["-a", "EXPOSURE=2"], &bytes, dir.path()),
         "getinfo -a",
     );
     let pic = Picture::read_from(&o.stdout[..], "<out>").unwrap();
     assert_eq!(pic.header.exposure(), 2.0);
     assert_eq!(pic.pixels, Picture::read(&p).unwrap().pixels);
     let o = check(
-        run_with_input(GETINFO, &["-"], &bytes, dir.path()),
+        run_tool_with_input(GETINFO, &["-"], &bytes, dir.path()),
         "getinfo -",
     );
     assert!(o.stdout.starts_with(b"-Y 5 +X 12\n"));
@@ -214,7 +193,7 @@ fn pfilt_box_and_gaussian_reductions() {
         }
     }
     let o = check(
-        run_with_input(PFILT, &["-1", "-x", "/2", "-y", "/2"], &rotated, dir.path()),
+        run_tool_with_input(PFILT, &["-1", "-x", "/2", "-y", "/2"], &rotated, dir.path()),
         "pfilt rotated",
     );
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
@@ -325,7 +304,7 @@ fn pvalue_forward_and_reverse() {
     // ASCII round trip through -r reproduces the picture (3 digits beat RGBE's 1/256).
     let o = check(run_tool(PVALUE, &["a.hdr"], dir.path()), "pvalue");
     let back = check(
-        run_with_input(PVALUE, &["-r"], &o.stdout, dir.path()),
+        run_tool_with_input(PVALUE, &["-r"], &o.stdout, dir.path()),
         "pvalue -r",
     );
     let back = Picture::read_from(&back.stdout[..], "<pvalue>").unwrap();
@@ -340,7 +319,7 @@ fn pvalue_forward_and_reverse() {
     );
     assert_eq!(o.stdout.len(), 9 * 2 * 3 * 4);
     let back = check(
-        run_with_input(
+        run_tool_with_input(
             PVALUE,
             &["-r", "-h", "-df", "-y", "2", "+x", "9"],
             &o.stdout,
@@ -366,7 +345,7 @@ fn pvalue_forward_and_reverse() {
     };
     assert_eq!(first, 1.0 + 1.0 / 256.0);
     let back = check(
-        run_with_input(
+        run_tool_with_input(
             PVALUE,
             &["-r", "-h", "-dD", "-y", "2", "+x", "9"],
             &o.stdout,
@@ -386,7 +365,7 @@ fn pvalue_forward_and_reverse() {
         "pvalue -d",
     );
     let back = check(
-        run_with_input(
+        run_tool_with_input(
             PVALUE,
             &["-r", "-h", "-d", "+x", "2", "+y", "9"],
             &o.stdout,
