@@ -17,3 +17,18 @@ pub fn search_dirs() -> Vec<PathBuf> {
 pub fn find_file(name: &str) -> Option<PathBuf> {
     path::find_file(name, &search_dirs())
 }
+
+/// RADIANCE's context for a function file: its name without `.cal`, other characters `_`.
+pub fn context_name(file: &str) -> String {
+    let base = file.rsplit('/').next().unwrap_or(file);
+    let stem = base.strip_suffix(".cal").unwrap_or(base);
+    stem.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}

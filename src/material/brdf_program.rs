@@ -74,21 +74,6 @@ pub fn load_data(search: &[PathBuf], name: &str) -> Result<Arc<DataFile>, CodeEr
     Ok(Arc::new(DataFile::load(path)?))
 }
 
-/// RADIANCE's context for a function file: the file name without `.cal`.
-fn context_name(file: &str) -> String {
-    let base = file.rsplit('/').next().unwrap_or(file);
-    let stem = base.strip_suffix(".cal").unwrap_or(base);
-    stem.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' || c == '.' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
 impl BrdfCode {
     /// Compiles `funcfile` (`.` for none) with the renderer's definitions and the BRDF
     /// variables; `xf_from` is the first string argument that may start the transform.
@@ -112,7 +97,7 @@ impl BrdfCode {
                 path: path.display().to_string(),
                 source,
             })?;
-            let ctx = b.context(&context_name(funcfile));
+            let ctx = b.context(&crate::func::path::context_name(funcfile));
             b.add_source(&path.display().to_string(), &text, ctx)?;
             ctx
         };

@@ -97,21 +97,6 @@ fn find(opts: &CompileOptions, name: &str) -> Option<PathBuf> {
     crate::func::path::find_file(name)
 }
 
-/// RADIANCE's context for a function file: its name without `.cal`, other characters `_`.
-fn context_name(file: &str) -> String {
-    let base = file.rsplit('/').next().unwrap_or(file);
-    let stem = base.strip_suffix(".cal").unwrap_or(base);
-    stem.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' || c == '.' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
 impl Loader<'_> {
     fn function_file(&mut self, name: &str) -> Result<ContextId, crate::func::LoadError> {
         if name == "." {
@@ -127,7 +112,7 @@ impl Loader<'_> {
             path: path.display().to_string(),
             source,
         })?;
-        let ctx = self.builder.context(&context_name(name));
+        let ctx = self.builder.context(&crate::func::path::context_name(name));
         self.builder
             .add_source(&path.display().to_string(), &text, ctx)?;
         self.cal.insert(key, ctx);
