@@ -100,7 +100,9 @@ impl BoxRay {
             let o32 = origin[a] as f32;
             let d32 = dir[a] as f32;
             let margin = (origin[a] - o32 as f64).abs() + reach * (dir[a] - d32 as f64).abs();
-            let margin = f32_up(margin * 2.0 + 1e-30);
+            // Doubled, and widened by 1e-6 before rounding to f32 (relative rounding
+            // 6e-8), so the f32 margin still covers the exact one.
+            let margin = ((margin * 2.0 + 1e-30) * (1.0 + 1e-6)) as f32;
             // The sign bit, not `< 0`: a -0.0 component has an infinite reciprocal of the
             // negative sign, so its slabs must be taken far side first too.
             let neg = d32.is_sign_negative();

@@ -21,8 +21,16 @@ pub struct Antimatter {
 }
 
 /// The modifiers a ray is currently blind to.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, Eq)]
 pub struct ClipSet(pub Vec<ObjIndex>);
+
+/// Compared for every ray that is shaded; almost always both sets are empty, which the
+/// derived comparison would still hand to `memcmp`.
+impl PartialEq for ClipSet {
+    fn eq(&self, other: &ClipSet) -> bool {
+        self.0.len() == other.0.len() && (self.0.is_empty() || self.0 == other.0)
+    }
+}
 
 impl ClipSet {
     pub fn contains(&self, m: ObjIndex) -> bool {

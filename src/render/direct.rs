@@ -51,9 +51,12 @@ impl Tracer {
         let mut cands = Vec::new();
         // Made when a source has patterns (a luminaire's distribution, a sky's skyfunc).
         let mut ev = None;
+        // RADIANCE scales the -ds partition size by the ray's weight (srcsamp.c's
+        // flatpart): a weak ray, an ambient sample say, cuts sources coarser.
+        let sampling = d.sampling / ray_weight.clamp(f64::MIN_POSITIVE, 1.0);
         for (k, src) in world.sources.iter().enumerate() {
             samples.clear();
-            src.samples(hit.point, d.sampling, d.jitter, rng, &mut samples);
+            src.samples(hit.point, sampling, d.jitter, rng, &mut samples);
             for s in &samples {
                 let mut value = shade.eval(s.dir, s.omega) * src.radiance();
                 if world.source_is_patterned(k) && value.bright() > 0.0 {

@@ -47,7 +47,7 @@ pub const MAX_SCATTER_SAMPLES: usize = 16;
 const OPAQUE_DEPTH: f64 = 92.0;
 
 /// The medium a ray travels in.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct MediumState {
     /// Extinction (absorption plus scattering) per unit length.
     pub extinction: Rgb,
@@ -57,6 +57,18 @@ pub struct MediumState {
     pub eccentricity: f64,
     /// Indices into `World::sources` of the sources scattering into the ray.
     pub sources: Vec<usize>,
+}
+
+/// Compared for every ray that is shaded; the source lists are almost always empty, which
+/// the derived comparison would still hand to `memcmp`.
+impl PartialEq for MediumState {
+    fn eq(&self, other: &MediumState) -> bool {
+        self.extinction == other.extinction
+            && self.albedo == other.albedo
+            && self.eccentricity == other.eccentricity
+            && self.sources.len() == other.sources.len()
+            && (self.sources.is_empty() || self.sources == other.sources)
+    }
 }
 
 impl MediumState {

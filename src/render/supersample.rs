@@ -161,20 +161,14 @@ pub(crate) fn allocate<R: Rng + ?Sized>(strata: &Strata, extra: usize, rng: &mut
     let none = usize::MAX;
     let sigma: Vec<f64> = (0..n).map(|k| spread(&b, k, nt, np, none).sqrt()).collect();
     let mut shares = vec![0usize; n];
-    let rows: Vec<f64> = sigma.chunks(np).map(|r| r.iter().sum()).collect();
-    if !rows.iter().any(|&r| r > 0.0) || !rows.iter().all(|r| r.is_finite()) {
+    if !sigma.iter().any(|&s| s > 0.0) || !sigma.iter().all(|s| s.is_finite()) {
         return shares;
     }
-    // Sums of whole rows above and below (`before[i]` = rows 0 .. i).
-    let mut before = vec![0.0; nt + 1];
-    let mut after = vec![0.0; nt + 1];
-    for i in 0..nt {
-        before[i + 1] = before[i] + rows[i];
-        after[nt - 1 - i] = after[nt - i] + rows[nt - 1 - i];
-    }
+    let fixed: Vec<i128> = sigma.iter().map(|&s| to_fixed(s)).collect();
+    let total: i128 = fixed.iter().sum();
     let budget = (n + extra) as f64;
     for k in 0..n {
-        let without = total_without(&b, &sigma, &before, &after, k, nt, np);
+        let without = from_fixed(total_without(&b, &fixed, total, k, nt, np));
         if without <= 0.0 {
             continue;
         }
@@ -187,29 +181,30 @@ pub(crate) fn allocate<R: Rng + ?Sized>(strata: &Strata, extra: usize, rng: &mut
     shares
 }
 
-/// The sum of every division's score as it would be without division `k`'s value. Only
-/// the rows next to `k` change; they are summed afresh and the others taken whole, so the
-/// result is the same floating-point number whatever `k`'s value (a running total minus
-/// `k`'s part would not be, and a division's share must not depend on its own value).
-fn total_without(
-    b: &[f64],
-    sigma: &[f64],
-    before: &[f64],
-    after: &[f64],
-    k: usize,
-    nt: usize,
-    np: usize,
-) -> f64 {
-    let i = k / np;
-    let (lo, hi) = (i.saturating_sub(1), (i + 1).min(nt - 1));
-    let mut sum = before[lo] + after[hi + 1];
-    let near: Vec<usize> = neighbours(k, nt, np).collect();
-    for (m, &s) in sigma.iter().enumerate().take((hi + 1) * np).skip(lo * np) {
-        sum += if near.contains(&m) {
-            spread(b, m, nt, np, k).sqrt()
-        } else {
-            s
-        };
+/// Fixed-point scale of the score sums: integer sums are exact in any order, so a total
+/// with some terms taken out and others put in is the same number whatever the terms taken
+/// out were (see [`total_without`]). 2^-64 resolves any brightness spread that matters;
+/// spreads above 1e12 saturate (the sun's radiance is about 1e7), which keeps a million
+/// divisions' sum inside an i128.
+const FIXED_ONE: f64 = 18_446_744_073_709_551_616.0;
+
+fn to_fixed(x: f64) -> i128 {
+    (x.clamp(0.0, 1.0e12) * FIXED_ONE) as i128
+}
+
+fn from_fixed(x: i128) -> f64 {
+    x as f64 / FIXED_ONE
+}
+
+/// The sum of every division's score as it would be without division `k`'s value: only
+/// `k`'s neighbours' scores change. In exact integer arithmetic, the total less the
+/// neighbours' scores is the sum of scores that never saw `k`'s value, so the result does
+/// not depend on it at all (a division's share must not depend on its own value).
+fn total_without(b: &[f64], fixed: &[i128], total: i128, k: usize, nt: usize, np: usize) -> i128 {
+    let mut sum = total;
+    for m in neighbours(k, nt, np) {
+        sum -= fixed[m];
+        sum += to_fixed(spread(b, m, nt, np, k).sqrt());
     }
     sum
 }
