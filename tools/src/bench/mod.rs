@@ -1,12 +1,14 @@
 //! The speed/accuracy harness behind `pmapbench`: a suite of scenes with analytic answers
-//! ([`suite`]), run through the real programs as child processes ([`child`]), over sweeps of
-//! the knobs that trade speed for accuracy ([`sweep`]), summarised as errors over repeated
-//! seeds ([`stats`]) and written as CSV, Markdown and SVG plots ([`output`], [`svg`]).
+//! ([`suite`]; the focusing caustic's geometry and closed form in [`concentrator`]), run
+//! through the real programs as child processes ([`child`]), over sweeps of the knobs that
+//! trade speed for accuracy ([`sweep`]), summarised as errors over repeated seeds ([`stats`])
+//! and written as CSV, Markdown and SVG plots ([`output`], [`svg`]).
 //!
 //! [`check`] holds the error bounds docs/pmapbench.md states; the CI subset
 //! (`pmapbench --quick --check`, tests/integration/pmapbench.rs) fails when one is broken.
 
 pub mod child;
+pub mod concentrator;
 pub mod output;
 pub mod stats;
 pub mod suite;
@@ -62,6 +64,11 @@ pub const GATHER_RMS_FACTOR: f64 = 1.5;
 /// (which run k/(k-2) high, bounded by [`PRECOMPUTED_BIAS_MAX`]) nor to the final gather
 /// (`gather` knob), which is not bounded yet (docs/pmapbench.md).
 pub const GATHER_BIAS_MAX: f64 = 0.05;
+
+/// Scenes whose sensor errors are reported but not bounded: the focusing caustic's rims,
+/// where the error is the kNN disc's blur of an edge (it depends on the radius, i.e. on N
+/// and k; tests/integration/focus_caustic.rs checks the rims against bias compensation).
+const SENSORS_UNBOUNDED: [&str; 1] = ["focusrim"];
 
 /// Knobs whose lookups are all full k-photon estimates.
 const FULL_LOOKUP_KNOBS: [&str; 5] = ["photons", "bandwidth", "compression", "cache", "threads"];
@@ -122,7 +129,7 @@ pub fn check(rows: &[Row]) -> Vec<String> {
         let Some(e) = r.irradiance else {
             continue;
         };
-        if precomputed || r.knob == "gather" {
+        if precomputed || r.knob == "gather" || SENSORS_UNBOUNDED.contains(&r.scene.as_str()) {
             continue;
         }
         let rms_max = GATHER_RMS_FACTOR / f64::from(r.bandwidth.max(1)).sqrt();

@@ -11,6 +11,7 @@
 //! exactly (a Lambertian sphere acts as a point of intensity `pi r^2 L` for any receiver that
 //! sees it whole).
 
+use super::concentrator::Concentrator;
 use std::f64::consts::PI;
 
 /// Which photon map a scene exercises, named by its `mkpmap` option.
@@ -308,6 +309,93 @@ pub fn mirror(sensor_count: usize) -> Scene {
     }
 }
 
+/// Sensors of the focusing caustic at the receiver points `xy` (rays from 0.1 below the
+/// receiver straight up, hitting its underside).
+fn receiver_sensors(c: &Concentrator, xy: &[[f64; 2]], scale: Option<f64>) -> Vec<Sensor> {
+    xy.iter()
+        .map(|&[x, y]| {
+            let e = c.caustic(x);
+            Sensor {
+                origin: [x, y, c.height - 0.1],
+                dir: [0.0, 0.0, 1.0],
+                total: e,
+                component: scale.unwrap_or(e),
+            }
+        })
+        .collect()
+}
+
+/// `n` points spread evenly over the rectangle `[x0, x1] x [-y1, y1]` (the R2 sequence),
+/// deterministic.
+fn rectangle_points(n: usize, x0: f64, x1: f64, y1: f64) -> Vec<[f64; 2]> {
+    // The plastic number's reciprocals: the 2-D golden-ratio sequence.
+    let g = 1.324_717_957_244_746;
+    let (a1, a2) = (1.0 / g, 1.0 / (g * g));
+    (0..n)
+        .map(|i| {
+            let (u, v) = ((0.5 + a1 * i as f64).fract(), (0.5 + a2 * i as f64).fract());
+            [x0 + (x1 - x0) * u, y1 * (2.0 * v - 1.0)]
+        })
+        .collect()
+}
+
+/// Half length (y) of the receiver region the focus sensors use: the strips' ends are 0.3
+/// away, their light spreads by `l alpha` (under 0.02) there and a quick run's kNN radius
+/// is about 0.05 (docs/pmapbench.md, "focus").
+const FOCUS_SENSOR_Y: f64 = 0.2;
+
+/// The focusing caustic (a linear Fresnel concentrator, [`Concentrator::standard`]) on its
+/// plateau: six tilted mirror strips throw the zenith sun onto the underside of a receiver
+/// 1.5 above them, where their bands overlap in `|x| <= 0.129` at
+/// `rho E_n sum cos(2 delta_j)` = 4.7 times the sun's normal irradiance. Sensors lie within
+/// |x| <= 0.075 (a quick run's kNN radius, about 0.05, inside the plateau) and |y| <= 0.2;
+/// the underside sees no direct sun, so the caustic map supplies the whole answer.
+pub fn focus(sensor_count: usize) -> Scene {
+    let c = Concentrator::standard();
+    let x = c.plateau_half_width() - 0.054;
+    let points = rectangle_points(sensor_count, -x, x, FOCUS_SENSOR_Y);
+    focus_scene(
+        &c,
+        "focus",
+        "focusing caustic (linear Fresnel concentrator), plateau",
+        receiver_sensors(&c, &points, None),
+    )
+}
+
+/// The focusing caustic's rims: sensors across both edges of the profile, from 0.04 inside
+/// the plateau to 0.02 beyond the lit width, errors in units of the plateau (the rims fall
+/// to zero). The kNN disc blurs the rims, so this scene measures that spatial bias against
+/// the photon count, the bandwidth and bias compensation; its sensor errors are reported,
+/// not bounded (tests/integration/focus_caustic.rs checks the rims).
+pub fn focus_rim(sensor_count: usize) -> Scene {
+    let c = Concentrator::standard();
+    let (x0, x1) = (c.plateau_half_width() - 0.04, c.lit_half_width() + 0.02);
+    let mut points = rectangle_points(sensor_count, x0, x1, FOCUS_SENSOR_Y);
+    for p in points.iter_mut().skip(1).step_by(2) {
+        p[0] = -p[0];
+    }
+    focus_scene(
+        &c,
+        "focusrim",
+        "focusing caustic (linear Fresnel concentrator), rims",
+        receiver_sensors(&c, &points, Some(c.plateau())),
+    )
+}
+
+fn focus_scene(c: &Concentrator, name: &str, title: &str, sensors: Vec<Sensor>) -> Scene {
+    Scene {
+        name: name.into(),
+        title: title.into(),
+        rad: c.rad(),
+        sensors,
+        map: MapOption::Caustic,
+        wall_irradiance: None,
+        map_flux: c.reflected_flux(),
+        gather_options: words("-ab 0 -dr 0"),
+        classic: Vec::new(),
+    }
+}
+
 /// Extinction, albedo and half size of the medium scene's cube (see [`medium`]).
 const MEDIUM_ALBEDO: f64 = 0.8;
 const MEDIUM_HALF: f64 = 8.0;
@@ -494,6 +582,8 @@ pub fn all(sensor_count: usize) -> Vec<Scene> {
         furnace(0.8, n),
         plane(n),
         mirror(n),
+        focus(n),
+        focus_rim(n),
         medium(n),
     ]
 }
@@ -552,6 +642,40 @@ mod tests {
             assert!(rho > 0.075 * 2.0 && rho <= 2.0 + 1e-12);
             assert!(s.component > 0.0 && s.component < s.total);
         }
+    }
+
+    #[test]
+    fn focus_sensors_stay_on_the_plateau_and_the_rims_span_it() {
+        let c = Concentrator::standard();
+        let plateau = c.plateau();
+        let s = focus(200);
+        assert_eq!(s.sensors.len(), 200);
+        for x in &s.sensors {
+            // On the plateau, 0.054 inside its edge, away from the strips' ends, below the
+            // receiver looking up.
+            assert!(x.origin[0].abs() <= c.plateau_half_width() - 0.05);
+            assert!(x.origin[1].abs() <= FOCUS_SENSOR_Y);
+            assert!((x.total / plateau - 1.0).abs() < 1e-12 && x.component == x.total);
+            assert_eq!(x.dir, [0.0, 0.0, 1.0]);
+            assert!(x.origin[2] < c.height && x.origin[2] > 1.0);
+        }
+        // The map holds what the strips reflect: rho E_n cos(delta) over each strip.
+        assert!((s.map_flux - c.reflected_flux()).abs() < 1e-12);
+        let rim = focus_rim(200);
+        let (mut left, mut right, mut dark, mut full) = (0, 0, 0, 0);
+        for x in &rim.sensors {
+            assert_eq!(x.component, plateau);
+            if x.origin[0] < 0.0 {
+                left += 1;
+            } else {
+                right += 1;
+            }
+            dark += usize::from(x.total == 0.0);
+            full += usize::from((x.total / plateau - 1.0).abs() < 1e-9);
+        }
+        // Both rims, and each profile runs from the plateau down to the dark.
+        assert_eq!((left, right), (100, 100));
+        assert!(dark > 10 && full > 10, "{dark} dark, {full} full");
     }
 
     #[test]

@@ -115,7 +115,18 @@ fn photon_label(n: u64) -> String {
 /// The sweeps of `scale`.
 pub fn plan(scale: Scale) -> Vec<Sweep> {
     let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
-    let all = names(&["furnace30", "furnace50", "furnace80", "plane", "mirror"]);
+    let mut all = names(&[
+        "furnace30",
+        "furnace50",
+        "furnace80",
+        "plane",
+        "mirror",
+        "focus",
+    ]);
+    if scale == Scale::Full {
+        // The focusing caustic's rims: reported (the kNN blur against N and k), not bounded.
+        all.push("focusrim".into());
+    }
     let furnaces = names(&["furnace30", "furnace50", "furnace80"]);
     let (base_n, counts, big): (u64, Vec<u64>, u64) = match scale {
         Scale::Quick => (5_000, vec![2_000, 8_000], 8_000),
@@ -181,7 +192,7 @@ pub fn plan(scale: Scale) -> Vec<Sweep> {
         sweeps.push(Sweep {
             knob: "bias",
             title: "bias compensation bounds (rtrace -ap map kmin kmax)",
-            scenes: names(&["furnace50", "plane", "mirror"]),
+            scenes: names(&["furnace50", "plane", "mirror", "focus", "focusrim"]),
             steps: [
                 (50u32, None),
                 (25, Some(100u32)),

@@ -45,7 +45,8 @@ struct Cli {
     /// radius, cache, threads, compression, classic).
     #[arg(long = "knob")]
     knobs: Vec<String>,
-    /// Run only these scenes (furnace30, furnace50, furnace80, plane, mirror, medium).
+    /// Run only these scenes (furnace30, furnace50, furnace80, plane, mirror, focus, focusrim,
+    /// medium).
     #[arg(long = "scene")]
     scenes: Vec<String>,
     /// Folder of the programs (default: beside this executable).
