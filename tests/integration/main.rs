@@ -9,6 +9,7 @@ mod common;
 mod contribution_maps;
 mod direct_maps;
 mod extremes;
+mod focus_caustic;
 mod gather;
 mod gendaylit;
 mod genrev;
