@@ -30,12 +30,13 @@ fn run(exe: &str, args: &[&str], input: &[u8], dir: &Path) -> Output {
 }
 
 /// Receiver points: profiles across both rims (from 0.04 inside the plateau's edge to 0.02
-/// beyond the lit width, 0.004 apart) at y = -0.15, 0, 0.15, and the plateau's middle.
+/// beyond the lit width, 0.004 apart) and the plateau's middle, on rows 0.06 apart (about
+/// twice the k = 100 radius: independent estimates) within |y| <= 0.18.
 fn profile(c: &Concentrator) -> Vec<[f64; 2]> {
     let (x0, x1) = (c.plateau_half_width() - 0.04, c.lit_half_width() + 0.02);
     let steps = ((x1 - x0) / 0.004).round() as usize;
     let mut v = Vec::new();
-    for y in [-0.15, 0.0, 0.15] {
+    for y in ROWS {
         for side in [-1.0, 1.0] {
             for i in 0..=steps {
                 v.push([side * (x0 + (x1 - x0) * i as f64 / steps as f64), y]);
@@ -54,6 +55,9 @@ fn on_rim(c: &Concentrator, x: f64) -> bool {
     a >= c.plateau_half_width() - 0.01 && a <= c.lit_half_width() + 0.01
 }
 
+/// The profiles' rows along y (the strips' ends are 0.3 away).
+const ROWS: [f64; 7] = [-0.18, -0.12, -0.06, 0.0, 0.06, 0.12, 0.18];
+
 struct Setup {
     dir: tempfile::TempDir,
     c: Concentrator,
@@ -68,12 +72,34 @@ fn setup(photons: &str, seed: &str) -> Setup {
     std::fs::write(dir.path().join("focus.oct"), &out.stdout).unwrap();
     run(
         MKPMAP,
-        &["-apr", seed, "-apc", "c.cpm", photons, "-n", "2", "focus.oct"],
+        &[
+            "-apr",
+            seed,
+            "-apc",
+            "c.cpm",
+            photons,
+            "-n",
+            "2",
+            "focus.oct",
+        ],
         b"",
         dir.path(),
     );
     let points = profile(&c);
     Setup { dir, c, points }
+}
+
+/// Mean estimate over the plateau's middle (|x| <= 0.06).
+fn plateau_mean(s: &Setup, e: &[f64]) -> f64 {
+    let middle: Vec<f64> = s
+        .points
+        .iter()
+        .zip(e)
+        .filter(|(p, _)| p[0].abs() <= 0.06 + 1e-9)
+        .map(|(_, e)| *e)
+        .collect();
+    assert_eq!(middle.len(), 11 * ROWS.len());
+    middle.iter().sum::<f64>() / middle.len() as f64
 }
 
 impl Setup {
@@ -151,29 +177,21 @@ fn bias_compensation_follows_the_focusing_caustic() {
         .map(|k| (k, s.caustic(&[&k.to_string()])))
         .collect();
     // The focus: the plateau's middle (|x| <= 0.06, 0.07 inside its edge, beyond the
-    // k = 100 radius of about 0.03) reaches the concentration sum cos(2 delta_j) rho E_n.
-    // Each estimate has relative sd 1/sqrt(99) = 10 %; the 33 middle sensors' discs overlap
-    // (0.012 apart along x, 0.15 apart in y): count 3 rows x 2 independent discs = 6, 4.1 %
+    // k = 100 radius of about 0.027 there) reaches the concentration sum cos(2 delta_j)
+    // rho E_n. Each estimate has relative sd 1/sqrt(99) = 10 %; the middle sensors' discs
+    // overlap (0.012 apart along x), so count 2 independent discs per row, 14 in all: 2.7 %
     // standard error; with the map's flux noise (1.1 %) and rounding (0.39 %), 3 combined
-    // sd + 0.39 % = 13 %.
+    // sd + 0.39 % = 9.1 %.
     let plateau = s.c.plateau();
-    let middle: Vec<f64> = s
-        .points
-        .iter()
-        .zip(&fixed[2].1)
-        .filter(|(p, _)| p[0].abs() <= 0.06 + 1e-9)
-        .map(|(_, e)| *e)
-        .collect();
-    assert_eq!(middle.len(), 33);
-    let mean = middle.iter().sum::<f64>() / middle.len() as f64;
+    let mean = plateau_mean(&s, &fixed[2].1);
     assert!(
-        (mean / plateau - 1.0).abs() < 0.13,
+        (mean / plateau - 1.0).abs() < 0.091,
         "plateau {mean} vs {plateau} ({} x the sun's normal irradiance)",
         plateau / s.c.sun_normal_irradiance()
     );
-    // Beyond the lit width (0.01 out and more) the fixed estimates fall to the dark (a
-    // k = 20 disc, radius about 0.015 there, still reaches the rim: allow 10 % of the
-    // plateau).
+    // Beyond the lit width (0.019 out and more) the fixed estimates fall towards the dark:
+    // a k = 20 disc there must reach back over the lit edge and spreads the photons it
+    // finds over its whole area (measured 6.1-6.9 % of the plateau, seeds 1-8; allow 10 %).
     for (p, e) in s.points.iter().zip(&fixed[0].1) {
         if p[0].abs() >= s.c.lit_half_width() + 0.019 {
             assert!(*e < 0.1 * plateau, "{p:?}: {e} beyond the lit width");
@@ -182,7 +200,11 @@ fn bias_compensation_follows_the_focusing_caustic() {
     let comp = s.caustic(&["10", "100"]);
     let (rim_c, all_c) = s.errors(&comp);
     let (rim_100, _) = s.errors(&fixed[2].1);
-    // The claims, with seeds 1-4 measured (docs/pmapbench.md): see the bounds below.
+    // The claims, over seeds 1-8 (docs/pmapbench.md): compensation between 10 and 100
+    // photons follows the rims better than the fixed estimate at its maximum (rim RMS error
+    // 0.78-0.83 of it, mean 0.80, sd 0.015), and the whole profile better than every fixed
+    // bandwidth (0.80-0.88 of the best, mean 0.85, sd 0.03). The bounds, 0.9 and 0.95, sit
+    // over 3 sd above the means.
     assert!(
         rim_c < 0.9 * rim_100,
         "rims: compensated {rim_c} vs fixed 100 {rim_100}"
@@ -211,10 +233,23 @@ fn print_focus_table() {
         ("compensated 20..200", &["20", "200"]),
         ("compensated 10..400", &["10", "400"]),
     ];
-    let seeds = ["1", "2", "3", "4"];
+    let seeds = ["1", "2", "3", "4", "5", "6", "7", "8"];
     let mut sums = vec![(0.0, 0.0); runs.len()];
     for seed in seeds {
         let s = setup("8k", seed);
+        let e100 = s.caustic(&["100"]);
+        let beyond = s
+            .points
+            .iter()
+            .zip(s.caustic(&["20"]))
+            .filter(|(p, _)| p[0].abs() >= s.c.lit_half_width() + 0.019)
+            .map(|(_, e)| e)
+            .fold(0.0, f64::max);
+        println!(
+            "seed {seed}: plateau (k = 100) {:+.2} %, brightest beyond the rim (k = 20) {:.2} %",
+            100.0 * (plateau_mean(&s, &e100) / s.c.plateau() - 1.0),
+            100.0 * beyond / s.c.plateau()
+        );
         for (i, (_, bw)) in runs.iter().enumerate() {
             let (r, a) = s.errors(&s.caustic(bw));
             println!("seed {seed} {}: rim {r:.4} profile {a:.4}", runs[i].0);
