@@ -29,6 +29,7 @@ fn quick_sweep_holds_the_documented_error_bounds() {
         "furnace80",
         "plane",
         "mirror",
+        "focus",
         "medium",
     ] {
         assert!(
