@@ -155,10 +155,14 @@ fn body() -> Result<()> {
     let elapsed = clock.elapsed().as_secs_f64();
     let load_after = shell_line("uptime", &[]);
 
-    let mut titles: Vec<(String, String)> = sweeps
-        .iter()
-        .map(|s| (s.knob.to_string(), s.title.to_string()))
-        .collect();
+    let mut titles: Vec<(String, String)> = Vec::new();
+    // One entry per knob: the medium's photon-count and bandwidth sweeps share their
+    // knobs with the other scenes' (and would list each plot twice).
+    for s in &sweeps {
+        if !titles.iter().any(|(k, _)| k == s.knob) {
+            titles.push((s.knob.to_string(), s.title.to_string()));
+        }
+    }
     titles.push((
         "classic".into(),
         "Classic renderer (no photon map) on the analytic answers".into(),
