@@ -227,7 +227,7 @@ pub fn plan(scale: Scale) -> Vec<Sweep> {
         sweeps.push(Sweep {
             knob: "threshold",
             title: "irradiance threshold (rtrace -apgt/-apct, times the mean map irradiance)",
-            scenes: names(&["furnace50", "mirror"]),
+            scenes: names(&["furnace50", "mirror", "focus"]),
             steps: [0.1, 1.0, 3.0, 10.0]
                 .iter()
                 .map(|&t| (format!("{t}x"), vary(&base, |s| s.threshold = Some(t))))
