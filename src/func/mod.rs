@@ -8,6 +8,8 @@
 //! * [`eval`]: a per-thread [`Evaluator`] over a shared program, with an [`Env`] giving
 //!   channels and host values.
 //! * [`library`], [`noise`]: the built-in functions.
+//! * [`bsdf_frame`]: RADIANCE 6's `Idx Idy Idz`, `Ldx() Ldy() Ldz()` for the programmable
+//!   materials.
 //! * [`ray`]: the renderer's ray variables, `arg(n)`, modifier transforms and our
 //!   `lib/rayinit.cal`; [`data`]: RADIANCE data files; [`path`]: the RAYPATH search.
 //!
@@ -28,6 +30,7 @@
 //! ```
 
 pub mod ast;
+pub mod bsdf_frame;
 pub mod data;
 pub mod error;
 pub mod eval;

@@ -1,7 +1,8 @@
 //! The function code of the programmable materials (`plasfunc` .. `transdata` in
 //! `brdf.rs`, `BRTDfunc` in `brdf_brtd.rs`): their function file compiled once with the
 //! renderer's ray variables, the extra variables these materials define (`NxP NyP NzP`,
-//! `RdotP`, `CrP CgP CbP`), and the per-thread evaluation at a hit.
+//! `RdotP`, `CrP CgP CbP`) and RADIANCE 6's BSDF frame built on them (`Idx`, `Ldx()` ..,
+//! [`crate::func::bsdf_frame`]), and the per-thread evaluation at a hit.
 //!
 //! A prepared hit ([`Shade`](super::Shade)) is `Copy` and must reach the compiled code
 //! while the direct calculation evaluates it per light direction, so each compiled
@@ -89,6 +90,7 @@ impl BrdfCode {
         for v in EXTRA_VARIABLES {
             b.host_variable(v);
         }
+        crate::func::bsdf_frame::add_bsdf_frame(&mut b)?;
         let ctx = if funcfile == "." {
             ContextId::GLOBAL
         } else {
