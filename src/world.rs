@@ -638,6 +638,59 @@ fn source_normal(shape: &crate::source::SourceShape, point: DVec3, dir: DVec3) -
     n.try_normalize().unwrap_or(-dir)
 }
 
+/// WGMDfunc's component modifiers evaluated at one hit, through the world's modifier
+/// table ([`crate::material::ComponentFrames`]); made by [`World::hit_modifiers`].
+pub struct HitModifiers<'w> {
+    world: &'w World,
+    table: TableId,
+    hit: &'w Hit,
+    dir: DVec3,
+    dist_from_eye: f64,
+}
+
+impl World {
+    /// The component modifiers of a material of `table` at `hit`, seen along `dir`.
+    pub fn hit_modifiers<'w>(
+        &'w self,
+        table: TableId,
+        hit: &'w Hit,
+        dir: DVec3,
+        dist_from_eye: f64,
+    ) -> HitModifiers<'w> {
+        HitModifiers {
+            world: self,
+            table,
+            hit,
+            dir,
+            dist_from_eye,
+        }
+    }
+}
+
+impl crate::material::ComponentFrames for HitModifiers<'_> {
+    fn frame(&self, index: Option<ObjIndex>) -> ShadingFrame {
+        let base = shading_frame(self.hit, self.dir);
+        let Some(index) = index else {
+            return base;
+        };
+        let table = match self.table {
+            TableId::Scene(s) => TableRef::Scene(s),
+            TableId::Mesh(m) => TableRef::Mesh(m),
+        };
+        let rv = crate::modifier::ray_vars(self.hit, self.dir, self.dist_from_eye);
+        let mut ev = self.world.evaluator();
+        let (pattern, pert) = self.world.modifiers.chain_values(
+            table,
+            index,
+            &rv,
+            self.hit.object_to_world.as_ref(),
+            &mut ev,
+        );
+        base.with_pattern(base.pattern * pattern)
+            .with_pert(base.pert + pert)
+    }
+}
+
 /// One way to shade a hit: its share, material and frame (see [`World::resolve_hit`]).
 #[derive(Clone, Copy, Debug)]
 pub struct ShadingBranch<'w> {

@@ -64,6 +64,7 @@ mod mist;
 mod normal;
 mod scatter;
 mod ward;
+mod wgmd;
 
 #[cfg(test)]
 mod tests;
@@ -85,6 +86,7 @@ pub use scatter::{
     ShadeParams, SpawnKind, SpecularRay,
 };
 pub use ward::WardLobe;
+pub use wgmd::{ComponentFrames, ComponentModifier, SameFrame, Wgmd, WgmdShade};
 
 use crate::scene::{ObjIndex, PrimType, Primitive, Scene, TypeClass};
 use glam::DVec3;
@@ -116,6 +118,8 @@ pub enum Material {
     Mist(Mist),
     /// plasfunc, metfunc, transfunc, plasdata, metdata, transdata, BRTDfunc (renderer only).
     BrdfFunc(BrdfFunc),
+    /// WGMDfunc (renderer only).
+    Wgmd(Wgmd),
 }
 
 /// A hit prepared for the renderer, or what to do instead of shading.
@@ -139,6 +143,7 @@ pub enum Shade {
     Dielectric(DielectricShade),
     Glass(GlassShade),
     BrdfFunc(BrdfShade),
+    Wgmd(WgmdShade),
 }
 
 /// What a shadow ray toward a light source does at a surface.
@@ -217,6 +222,7 @@ impl Material {
             | T::MetData
             | T::TransData
             | T::BrtdFunc => Material::BrdfFunc(BrdfFunc::parse(prim, search)?),
+            T::WgmdFunc => Material::Wgmd(Wgmd::parse(prim, scene, search)?),
             kind => {
                 return Err(MaterialError::NotYetSupported {
                     prim: PrimLabel::of(prim),
@@ -271,6 +277,63 @@ impl Material {
                 m.shade(frame, params, &ray)
                     .map_or(Shade::PassThrough, Shade::BrdfFunc)
             }
+            Material::Wgmd(_) => self.shade_in(
+                frame,
+                params,
+                &crate::func::ray::RayVars {
+                    dir: frame.dir,
+                    normal: frame.normal,
+                    rdot: frame.rod(),
+                    ..Default::default()
+                },
+                &SameFrame(*frame),
+            ),
+        }
+    }
+
+    /// [`Material::shade_with_ray`], with WGMDfunc's component modifiers evaluated at the
+    /// hit by `frames` (the other materials ignore it).
+    pub fn shade_in(
+        &self,
+        frame: &ShadingFrame,
+        params: &ShadeParams,
+        ray: &crate::func::ray::RayVars,
+        frames: &dyn ComponentFrames,
+    ) -> Shade {
+        match self {
+            Material::Wgmd(m) => m
+                .shade(frame, frames, params, ray, false)
+                .map_or(Shade::PassThrough, Shade::Wgmd),
+            _ => self.shade_with_ray(frame, params, ray),
+        }
+    }
+
+    /// [`Material::shadow`], with WGMDfunc's component modifiers evaluated at the hit by
+    /// `frames` and its invisible back faces (`-bv-`) letting the light through.
+    pub fn shadow_in(
+        &self,
+        frame: &ShadingFrame,
+        params: &ShadeParams,
+        ray: &crate::func::ray::RayVars,
+        frames: &dyn ComponentFrames,
+    ) -> ShadowHit {
+        let Material::Wgmd(m) = self else {
+            return self.shadow(frame);
+        };
+        if m.ts_literal_zero {
+            return ShadowHit::Blocked;
+        }
+        match m.shade(frame, frames, params, ray, true) {
+            None => ShadowHit::PassThrough,
+            Some(s) => match s.shadow_transmission() {
+                Some(weight) => ShadowHit::Through(SpecularRay {
+                    dir: frame.dir,
+                    weight,
+                    kind: SpawnKind::Transmitted,
+                    medium: Medium::Inherit,
+                }),
+                None => ShadowHit::Blocked,
+            },
         }
     }
 
@@ -328,6 +391,17 @@ impl Material {
                 }
             }
             Material::BrdfFunc(_) => ShadowHit::Blocked,
+            Material::Wgmd(_) => self.shadow_in(
+                frame,
+                &ShadeParams::default(),
+                &crate::func::ray::RayVars {
+                    dir: frame.dir,
+                    normal: frame.normal,
+                    rdot: frame.rod(),
+                    ..Default::default()
+                },
+                &SameFrame(*frame),
+            ),
         }
     }
 
@@ -360,7 +434,7 @@ impl Material {
                 outcome: PhotonOutcome::Transfer,
             },
             // Refused by mkpmap's material check (the photon map does not support them).
-            Material::BrdfFunc(_) => PhotonScatter::absorbed(),
+            Material::BrdfFunc(_) | Material::Wgmd(_) => PhotonScatter::absorbed(),
         }
     }
 
@@ -390,7 +464,8 @@ impl Material {
             Material::Emitter(_)
             | Material::Antimatter(_)
             | Material::Mist(_)
-            | Material::BrdfFunc(_) => false,
+            | Material::BrdfFunc(_)
+            | Material::Wgmd(_) => false,
         }
     }
 
@@ -405,6 +480,7 @@ impl Material {
             }
             Material::Aniso(m) => m.color * (1.0 - m.spec - m.trans * (1.0 - m.spec)).max(0.0),
             Material::BrdfFunc(m) => m.diffuse_reflectance(),
+            Material::Wgmd(m) => m.diffuse_reflectance(),
             _ => Rgb::BLACK,
         }
     }
@@ -417,6 +493,7 @@ impl Shade {
             Shade::Normal(s) => s.eval(light, omega),
             Shade::Aniso(s) => s.eval(light, omega),
             Shade::BrdfFunc(s) => s.eval(light, omega),
+            Shade::Wgmd(s) => s.eval(light, omega),
             _ => Rgb::BLACK,
         }
     }
@@ -427,6 +504,7 @@ impl Shade {
             Shade::Normal(s) => !s.purely_specular(),
             Shade::Aniso(_) => true,
             Shade::BrdfFunc(s) => s.wants_direct(),
+            Shade::Wgmd(_) => true,
             _ => false,
         }
     }
@@ -445,6 +523,7 @@ impl Shade {
             Shade::Dielectric(s) => s.rays(),
             Shade::Glass(s) => s.rays(),
             Shade::BrdfFunc(s) => s.specular_rays(),
+            Shade::Wgmd(s) => s.specular_rays(params, ray_weight, rng),
             _ => Vec::new(),
         }
     }
@@ -454,6 +533,7 @@ impl Shade {
             Shade::Normal(s) => s.ambient(),
             Shade::Aniso(s) => s.ambient(),
             Shade::BrdfFunc(s) => s.ambient(),
+            Shade::Wgmd(s) => s.ambient(),
             _ => Vec::new(),
         }
     }
@@ -464,6 +544,7 @@ impl Shade {
             Shade::Normal(s) => s.diffuse_reflectance(),
             Shade::Aniso(s) => s.diffuse_reflectance(),
             Shade::BrdfFunc(s) => s.diffuse_reflectance(),
+            Shade::Wgmd(s) => s.diffuse_reflectance(),
             _ => Rgb::BLACK,
         }
     }

@@ -782,7 +782,6 @@ fn argument_errors_name_the_primitive() {
         PrimType::Bsdf,
         PrimType::ABsdf,
         PrimType::Ashik2,
-        PrimType::WgmdFunc,
         PrimType::Prism1,
         PrimType::Prism2,
     ] {

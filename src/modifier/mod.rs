@@ -390,6 +390,45 @@ impl ModifierTable {
         pick
     }
 
+    /// The pattern colour and perturbation of the chain of patterns and textures from
+    /// modifier `index` of `table` at a hit (WGMDfunc's component modifiers, RADIANCE's
+    /// `raytexture` on a named modifier); stops at anything else (a material, a mixture).
+    pub fn chain_values(
+        &self,
+        table: TableRef,
+        index: ObjIndex,
+        ray: &RayVars,
+        object_to_world: Option<&Transform>,
+        ev: &mut ModifierEval<'_>,
+    ) -> (Rgb, DVec3) {
+        let mut st = State {
+            weight: 1.0,
+            pattern: Rgb::WHITE,
+            pert: DVec3::ZERO,
+        };
+        let cx = Ctx {
+            ray,
+            instance: object_to_world.map(|t| FuncTransform {
+                to_local: DAffine3::from_mat4(t.inverse),
+                scale: 1.0 / t.scale,
+            }),
+        };
+        let slot = self.slot(table);
+        let mut at = Some(index);
+        for _ in 0..MAX_CHAIN {
+            let Some(node) = at.and_then(|i| self.tables.get(slot)?.get(&i)) else {
+                break;
+            };
+            match node.kind {
+                NodeKind::Apply(e) => self.apply(e, &mut st, &cx, ev),
+                NodeKind::Ignored => {}
+                _ => break,
+            }
+            at = node.next;
+        }
+        (st.pattern, st.pert)
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn walk(
         &self,

@@ -173,7 +173,7 @@ impl Tracer {
                     }
                     Some((Rgb::WHITE, ray.dir))
                 }
-                _ => self.shadow_at(entry, &frame, src),
+                _ => self.shadow_at(entry, &h, &frame, src),
             };
             match outcome {
                 None => return Rgb::BLACK,
@@ -198,6 +198,7 @@ impl Tracer {
     pub(crate) fn shadow_at(
         &self,
         entry: Option<MaterialEntry<'_>>,
+        hit: &Hit,
         frame: &crate::material::ShadingFrame,
         target: &LightSource,
     ) -> Option<(Rgb, glam::DVec3)> {
@@ -220,7 +221,10 @@ impl Tracer {
             if opaque_back {
                 return Some((Rgb::WHITE, frame.dir));
             }
-            match e.material.shadow(frame) {
+            // WGMDfunc evaluates its component modifiers at the hit.
+            let frames = self.world().hit_modifiers(e.table, hit, frame.dir, hit.t);
+            let ray = crate::modifier::ray_vars(hit, frame.dir, hit.t);
+            match e.material.shadow_in(frame, self.shade_params(), &ray, &frames) {
                 ShadowHit::Blocked => return None,
                 ShadowHit::Through(r) => return Some((r.weight, r.dir)),
                 ShadowHit::PassThrough | ShadowHit::Antimatter => {

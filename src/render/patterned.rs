@@ -89,7 +89,7 @@ impl Tracer {
         let mut trans = Rgb::BLACK;
         let mut dir = None;
         for b in &branches {
-            if let Some((w, d)) = self.shadow_at(b.entry, &b.frame, target) {
+            if let Some((w, d)) = self.shadow_at(b.entry, hit, &b.frame, target) {
                 trans += w * b.weight;
                 dir.get_or_insert(d);
             }

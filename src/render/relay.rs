@@ -300,7 +300,7 @@ impl Tracer {
                     }
                     (Rgb::WHITE, ray.dir)
                 }
-                _ => self.shadow_at(entry, &frame, illum_target)?,
+                _ => self.shadow_at(entry, &h, &frame, illum_target)?,
             };
             trans *= weight;
             if trans.max() < 1e-6 {

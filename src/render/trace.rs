@@ -451,10 +451,13 @@ impl Tracer {
             let v = self.surface_value(&shade, hit, &child, rng, entry);
             return Outcome::Value(v.0 * PI, 0.0);
         }
-        let shade = material.shade_with_ray(
+        let shade = material.shade_in(
             frame,
             &self.shade_params,
             &crate::modifier::ray_vars(hit, frame.dir, st.eye_dist),
+            &self
+                .world
+                .hit_modifiers(entry.table, hit, frame.dir, st.eye_dist),
         );
         match shade {
             Shade::PassThrough => Outcome::Pass,
