@@ -32,3 +32,4 @@ mod rtrace;
 mod scene_errors;
 mod storage_tools;
 mod text_patterns;
+mod wgmd_material;
