@@ -171,3 +171,75 @@ fn patterns_default_view_matches_radiance_by_region() {
         ],
     );
 }
+
+/// `wgmdf.rif`: RADIANCE 6's WGMDfunc test (`gymbal2.rad`: a mirror-and-checker cylinder,
+/// a textured tube with a rough patterned transmission, a vertical cylinder with
+/// expression roughness and patterned diffuse transmission) under a ring light, rendered
+/// at 64 pixels (`-ad 64 -ps 1`, the reference's other options) and compared over a 4x4
+/// grid of regions (1024 reference pixels each).
+///
+/// Tolerance 12%: at 64 pixels our region means agree within 6% (measured Dec 14 2026);
+/// the rest covers `-ad 64` Monte Carlo noise over a region against RADIANCE's irradiance
+/// cache at `-ad 3000`, and the sampling of tiny transmitted highlights at 1/32 of the
+/// reference resolution. With the WGMDfunc surfaces left out (before this material
+/// existed) the picture was 4 times too bright on average, and the regions covering the
+/// gymbal fail by far more.
+#[test]
+fn wgmdf_matches_radiance_by_region() {
+    let Some(peer) = peer_dir() else {
+        eprintln!("skipped: the peer suite (../shared/peer/radiance-test-renders) is absent");
+        return;
+    };
+    let out = tempfile::tempdir().unwrap();
+    let files = [
+        "basic.mat",
+        "diorama_walls.rad",
+        "closed_end.rad",
+        "front_cap.rad",
+        "ringlight.rad",
+        "gymbal2.rad",
+    ];
+    let o = run_tool(OCONV, &files, &peer);
+    assert!(
+        o.status.success(),
+        "oconv: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let oct = out.path().join("wgmdf.oct");
+    std::fs::write(&oct, &o.stdout).unwrap();
+    let mut args = vec![
+        "-vp", "-2.60899", "4.62728", "2.52391", "-vd", "-1.11057", "-1.64932", "-1.10768",
+        "-vh", "46.6777", "-vv", "46.6777", "-x", "64", "-y", "64", "-dp", "1024", "-ms",
+        "0.067", "-ds", ".3", "-dt", ".1", "-dc", ".5", "-dr", "1", "-ab", "1", "-aa", "0",
+        "-ad", "64", "-as", "0", "-av", "0.011", "0.011", "0.011", "-u+", "-st", ".02", "-ss",
+        "32", "-lw", "1e-6", "-lr", "-8", "-ps", "1",
+    ];
+    let oct_s = oct.to_str().unwrap();
+    args.push(oct_s);
+    let r = run_tool(RPICT, &args, &peer);
+    assert!(
+        r.status.success(),
+        "rpict: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let pic = out.path().join("w.hdr");
+    std::fs::write(&pic, &r.stdout).unwrap();
+    let ours = Picture::read(&pic).unwrap();
+    let reference = Picture::read(peer.join("ref/wgmdf_def.hdr")).unwrap();
+    // The reference was filtered with `pfilt -e +4`.
+    let exposure = 16.0;
+    let mut report = String::new();
+    let mut bad = false;
+    for gy in 0..4 {
+        for gx in 0..4 {
+            let (cx, cy) = ((gx as f64 + 0.5) / 4.0, (gy as f64 + 0.5) / 4.0);
+            let a = region(&ours, cx, cy, 0.125, exposure);
+            let b = region(&reference, cx, cy, 0.125, 1.0);
+            let ratio = a.iter().sum::<f64>() / b.iter().sum::<f64>();
+            report += &format!("{ratio:.3} ");
+            bad |= (ratio - 1.0).abs().is_nan() || (ratio - 1.0).abs() > 0.12;
+        }
+        report += "\n";
+    }
+    assert!(!bad, "ours / RADIANCE over a 4x4 grid:\n{report}");
+}
