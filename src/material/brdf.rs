@@ -21,8 +21,9 @@
 //! * A compute error (an evaluation failing or not finite) drops that term with a warning
 //!   ([`brdf_program::errors`](super::brdf_program::errors)).
 //!
-//! Not supported: `WGMDfunc` (refused as not yet supported); the instance transform is not
-//! applied to function coordinates (functions see world coordinates inside instances).
+//! `WGMDfunc` shares the function code (`brdf_program.rs`) but lives in `wgmd.rs`. Not
+//! supported: the instance transform is not applied to function coordinates (functions
+//! see world coordinates inside instances).
 
 use std::path::PathBuf;
 use std::sync::Arc;

@@ -175,7 +175,11 @@ pub struct WgmdShade {
 }
 
 impl Wgmd {
-    pub fn parse(prim: &Primitive, scene: &Scene, search: &[PathBuf]) -> Result<Wgmd, MaterialError> {
+    pub fn parse(
+        prim: &Primitive,
+        scene: &Scene,
+        search: &[PathBuf],
+    ) -> Result<Wgmd, MaterialError> {
         let check = ArgCheck::new(prim, EXPECTED);
         let s = check.strings(13, usize::MAX)?;
         check.no_ints()?;
@@ -184,12 +188,12 @@ impl Wgmd {
         let code = BrdfCode::compile(search, &s[12], s, 13, r, label(prim))
             .map_err(|e| code_error(prim, e))?;
         let mut exprs = Vec::with_capacity(9);
-        for t in [&s[1], &s[2], &s[3], &s[5], &s[6], &s[7], &s[9], &s[10], &s[11]] {
+        for t in [
+            &s[1], &s[2], &s[3], &s[5], &s[6], &s[7], &s[9], &s[10], &s[11],
+        ] {
             exprs.push(code.handle(t).map_err(|e| name_error(prim, e))?);
         }
-        let exprs: [Handle; 9] = exprs
-            .try_into()
-            .map_err(|_| check.error("expressions"))?;
+        let exprs: [Handle; 9] = exprs.try_into().map_err(|_| check.error("expressions"))?;
         let zero_const = |t: &str| t.parse::<f64>().is_ok_and(|v| v <= FTINY);
         let zero = [zero_const(&s[1]), zero_const(&s[5])];
         let main_name = match prim.modifier {
@@ -256,7 +260,13 @@ impl Wgmd {
     /// ray (RADIANCE's `setWGMDfunc`).
     fn vars(&self, mo: &ModVal, ray: &RayVars, rod: f64) -> HitVars {
         let sf = if rod < 0.0 { -1.0 } else { 1.0 };
-        HitVars::new(&self.compiled.code, *ray, mo.pnorm * sf, mo.pdot * sf, mo.pcol)
+        HitVars::new(
+            &self.compiled.code,
+            *ray,
+            mo.pnorm * sf,
+            mo.pdot * sf,
+            mo.pcol,
+        )
     }
 
     /// Evaluates expressions `from .. from + n` at `vars` (`None` after a compute error,
@@ -360,7 +370,9 @@ impl Wgmd {
         let mut rd_col = self.diffuse[side] * rd_mo.pcol;
         let ulocal = {
             let vars = self.vars(&rd_mo, ray, rod);
-            let u = self.eval::<3>(&vars, 6).map_or(DVec3::ZERO, DVec3::from_array);
+            let u = self
+                .eval::<3>(&vars, 6)
+                .map_or(DVec3::ZERO, DVec3::from_array);
             // Function coordinates back to world (the transform's rotation; its scale does
             // not change the orientation).
             self.compiled.code.xf.to_local.matrix3.inverse() * u
@@ -381,7 +393,7 @@ impl Wgmd {
             trans_below: false,
             prdir: main.dir,
         };
-        if shadow && !ts.is_some_and(|t| t.lobe.is_none()) {
+        if shadow && ts.is_none_or(|t| t.lobe.is_some()) {
             return Some(blank);
         }
         let mut td = (rd_mo, Rgb::BLACK);
@@ -639,8 +651,14 @@ mod tests {
             rdot: -dir.z,
             ..Default::default()
         };
-        m.shade(&frame, &SameFrame(frame), &ShadeParams::default(), &ray, false)
-            .unwrap()
+        m.shade(
+            &frame,
+            &SameFrame(frame),
+            &ShadeParams::default(),
+            &ray,
+            false,
+        )
+        .unwrap()
     }
 
     /// Diffuse only: the front colour times cos omega / pi on the lit side, the back
@@ -658,7 +676,9 @@ mod tests {
         assert!(back.eval(l, 0.01).is_black());
         let v = back.eval(-l, 0.01);
         assert!((v.b - 0.7 * 0.8 * 0.01 / PI).abs() < 1e-12, "{v:?}");
-        assert!(s.specular_rays(&ShadeParams::default(), 1.0, &mut rand::thread_rng()).is_empty());
+        assert!(s
+            .specular_rays(&ShadeParams::default(), 1.0, &mut rand::thread_rng())
+            .is_empty());
     }
 
     /// A pure reflection of .1 at normal incidence gets the Fresnel estimate: .1 + f .9

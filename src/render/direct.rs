@@ -224,7 +224,8 @@ impl Tracer {
             // WGMDfunc evaluates its component modifiers at the hit.
             let frames = self.world().hit_modifiers(e.table, hit, frame.dir, hit.t);
             let ray = crate::modifier::ray_vars(hit, frame.dir, hit.t);
-            match e.material.shadow_in(frame, self.shade_params(), &ray, &frames) {
+            let params = self.shade_params();
+            match e.material.shadow_in(frame, params, &ray, &frames) {
                 ShadowHit::Blocked => return None,
                 ShadowHit::Through(r) => return Some((r.weight, r.dir)),
                 ShadowHit::PassThrough | ShadowHit::Antimatter => {

@@ -74,7 +74,8 @@ fn grey(v: &[f64]) -> Vec<[f64; 3]> {
 const WGMD_PLASTIC2: &str = "void WGMDfunc m\n13 void .05 .1 .1  void 0 0 0  void  0 1 0 .\n0\n\
                              9 .475 .475 .475 .475 .475 .475 0 0 0\n";
 const PLASTIC2: &str = "void plastic2 m\n4 0 1 0 .\n0\n6 .5 .5 .5 .05 .1 .1\n";
-const WGMD_TRANS2: &str = "void WGMDfunc m\n13 void .04 .15 .05  void .288 .15 .05  void  1 0 0 .\n\
+const WGMD_TRANS2: &str =
+    "void WGMDfunc m\n13 void .04 .15 .05  void .288 .15 .05  void  1 0 0 .\n\
                            0\n9 .48 .48 .48 .48 .48 .48 .192 .192 .192\n";
 const TRANS2: &str = "void trans2 m\n4 1 0 0 .\n0\n8 1 1 1 .04 .15 .05 .5 .6\n";
 
@@ -93,7 +94,12 @@ fn constant_coefficients_reproduce_plastic2_and_trans2() {
         0.0,
         0.0,
     ]);
-    assert_values(&w, &radiance, RADIANCE_TOL, "WGMDfunc as plastic2 vs RADIANCE");
+    assert_values(
+        &w,
+        &radiance,
+        RADIANCE_TOL,
+        "WGMDfunc as plastic2 vs RADIANCE",
+    );
     let w = trace(&format!("{WGMD_TRANS2}{FLOOR}"), RAYS);
     let t = trace(&format!("{TRANS2}{FLOOR}"), RAYS);
     assert_values(&w, &t, 1e-6, "WGMDfunc vs trans2");
@@ -106,7 +112,12 @@ fn constant_coefficients_reproduce_plastic2_and_trans2() {
         6.207762e+00,
         2.924323e-02,
     ]);
-    assert_values(&w, &radiance, RADIANCE_TOL, "WGMDfunc as trans2 vs RADIANCE");
+    assert_values(
+        &w,
+        &radiance,
+        RADIANCE_TOL,
+        "WGMDfunc as trans2 vs RADIANCE",
+    );
 }
 
 /// A pure mirror (with the Fresnel estimate), a pure transmission through a position
@@ -128,7 +139,12 @@ fn component_modifiers_mirror_and_fresnel_match_radiance() {
         [1.125141e-02, 1.125141e-02, 1.125141e-02],
         [1.133068e-02, 1.133068e-02, 1.133068e-02],
     ];
-    assert_values(&got, &radiance, RADIANCE_TOL, "patterned WGMDfunc vs RADIANCE");
+    assert_values(
+        &got,
+        &radiance,
+        RADIANCE_TOL,
+        "patterned WGMDfunc vs RADIANCE",
+    );
 }
 
 /// Roughness and orientation from expressions (`A1`, the ray direction); a tinted
@@ -148,7 +164,12 @@ fn expression_roughness_and_orientation_match_radiance() {
         [0.0; 3],
         [0.0; 3],
     ];
-    assert_values(&got, &radiance, RADIANCE_TOL, "expression WGMDfunc vs RADIANCE");
+    assert_values(
+        &got,
+        &radiance,
+        RADIANCE_TOL,
+        "expression WGMDfunc vs RADIANCE",
+    );
 }
 
 /// Shadow rays pass a pure transmission tinted by its pattern where they cross it (a
@@ -171,7 +192,12 @@ fn shadows_through_a_patterned_pure_transmission() {
         [2.741552e-02, 1.523085e-02, 6.092339e-03],
         [9.869588e-03, 3.046169e-03, 4.873872e-04],
     ];
-    assert_values(&got[..3], &radiance, RADIANCE_TOL, "shadows through WGMDfunc vs RADIANCE");
+    assert_values(
+        &got[..3],
+        &radiance,
+        RADIANCE_TOL,
+        "shadows through WGMDfunc vs RADIANCE",
+    );
     // Under the opaque block (its shadow on the pane, which has no diffuse part, and on
     // the floor below): black.
     assert_eq!(got[3], [0.0; 3], "{got:?}");
@@ -180,11 +206,7 @@ fn shadows_through_a_patterned_pure_transmission() {
 #[test]
 fn mkpmap_refuses_wgmdfunc() {
     let (dir, _) = scene_octree(&format!("{SUN}{WGMD_PLASTIC2}{FLOOR}"));
-    let out = run_tool(
-        MKPMAP,
-        &["-apg", "g.pm", "1000", "scene.oct"],
-        dir.path(),
-    );
+    let out = run_tool(MKPMAP, &["-apg", "g.pm", "1000", "scene.oct"], dir.path());
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
