@@ -240,9 +240,9 @@ fn run(dir: &Path, args: &[&str]) -> std::process::Output {
 
 #[test]
 fn unresolved_names_leave_the_surface_out_and_missing_files_are_errors() {
-    // RADIANCE's BSDF-frame functions (Ldx ..) are not defined: the surface is left out
-    // with a warning, so the sun shows straight through where the floor was.
-    let cal = "bsdf(lx, ly, lz, om) = Ldx(lx, ly, lz);\n";
+    // A function the file uses but nobody defines: the surface is left out with a
+    // warning, so the sun shows straight through where the floor was.
+    let cal = "bsdf(lx, ly, lz, om) = Qdx(lx, ly, lz);\n";
     let (dir, _) = scene_octree(&scene(
         "void plasfunc m 2 bsdf frame.cal 0 4 .5 .5 .5 .1",
         false,
@@ -256,7 +256,7 @@ fn unresolved_names_leave_the_surface_out_and_missing_files_are_errors() {
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("not yet supported") && err.contains("Ldx"),
+        err.contains("not yet supported") && err.contains("Qdx"),
         "{err}"
     );
     // A function file that does not exist leaves the surface out too, naming the file

@@ -214,3 +214,57 @@ fn mkpmap_refuses_wgmdfunc() {
         "{err}"
     );
 }
+
+/// RADIANCE 6's BSDF frame end to end: a plasfunc whose function is the W-G-M-D
+/// anisotropic lobe written in the frame (`h = I + L` in local coordinates, roughness
+/// `ax` along the frame's x axis, which is the up vector projected on the surface) must
+/// reproduce plastic2 with the same orientation and roughnesses: m_aniso's `u` is that
+/// same projection. On a sphere (no flat-surface widening) the two compute the same
+/// closed form, so they agree to the printed precision (1e-6 relative); RADIANCE 6.0a's
+/// rtrace gave the same digits for the plasfunc (with its rayinit.cal's frame).
+#[test]
+fn bsdf_frame_plasfunc_reproduces_plastic2() {
+    let cal = "ax = arg(AC-4); ay = arg(AC-3);\n\
+               lobe(hx,hy,hz) = exp(-(hx*hx/(ax*ax) + hy*hy/(ay*ay))/(hz*hz)) *\n\
+                   (hx*hx + hy*hy + hz*hz) / (PI*ax*ay*hz*hz*hz*hz);\n\
+               wgmd(lx,ly,lz,om) = lobe(Idx + Ldx(lx,ly,lz), Idy + Ldy(lx,ly,lz),\n\
+                   Idz + Ldz(lx,ly,lz));\n";
+    let sphere = "m sphere ball 0 0 4 0 0 0 1\n";
+    let plasfunc = "void plasfunc m\n2 wgmd frame.cal\n0\n9 .7 .2 .8 .08 .2 .08 1 0 .3\n";
+    let plastic2 = "void plastic2 m\n4 1 0 .3 .\n0\n6 .7 .2 .8 .08 .2 .08\n";
+    // Rays along +y at the sun's highlight (normal (0 -.447 .894)) and around it, and
+    // one onto the top.
+    let rays = "0 -3.447 0.894 0 1 0\n0.1 -3.447 0.894 0 1 0\n0 -3.447 0.8 0 1 0\n\
+                -0.25 -3.447 0.95 0 1 0\n0 0 3 0 0 -1\n";
+    let run = |materials: &str| {
+        let (dir, _) = scene_octree(&format!("{SUN}{materials}{sphere}"));
+        std::fs::write(dir.path().join("frame.cal"), cal).unwrap();
+        let args = ["-h", "-ab", "0", "-ov", "scene.oct"];
+        let out = run_tool_with_input(RTRACE, &args, rays.as_bytes(), dir.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success() && err.is_empty(), "rtrace: {err}");
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| {
+                let v: Vec<f64> = l.split_whitespace().map(|w| w.parse().unwrap()).collect();
+                [v[0], v[1], v[2]]
+            })
+            .collect::<Vec<_>>()
+    };
+    let f = run(plasfunc);
+    let p = run(plastic2);
+    assert_values(&f, &p, 1e-6, "plasfunc in the BSDF frame vs plastic2");
+    // RADIANCE 6.0a's rtrace on the same plasfunc (its own rayinit.cal's frame).
+    let radiance = [
+        [5.857819e-01, 5.466909e-01, 5.936002e-01],
+        [4.810157e-01, 4.413309e-01, 4.889527e-01],
+        [3.665736e-02, 1.213569e-02, 4.156169e-02],
+        [7.941977e-02, 2.269151e-02, 9.076542e-02],
+        [9.808665e-02, 2.802476e-02, 1.120990e-01],
+    ];
+    assert_values(&f, &radiance, RADIANCE_TOL, "plasfunc in the BSDF frame vs RADIANCE");
+    // The highlight is seen: its white light lifts green over the diffuse colour's
+    // green-to-red ratio (.2 / .7) on the first ray.
+    assert!(f[0][1] / f[0][0] > 1.2 * (0.2 / 0.7), "{f:?}");
+}
