@@ -263,7 +263,12 @@ fn bsdf_frame_plasfunc_reproduces_plastic2() {
         [7.941977e-02, 2.269151e-02, 9.076542e-02],
         [9.808665e-02, 2.802476e-02, 1.120990e-01],
     ];
-    assert_values(&f, &radiance, RADIANCE_TOL, "plasfunc in the BSDF frame vs RADIANCE");
+    assert_values(
+        &f,
+        &radiance,
+        RADIANCE_TOL,
+        "plasfunc in the BSDF frame vs RADIANCE",
+    );
     // The highlight is seen: its white light lifts green over the diffuse colour's
     // green-to-red ratio (.2 / .7) on the first ray.
     assert!(f[0][1] / f[0][0] > 1.2 * (0.2 / 0.7), "{f:?}");
