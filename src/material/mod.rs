@@ -62,6 +62,7 @@ mod light;
 mod mirror;
 mod mist;
 mod normal;
+mod prism;
 mod scatter;
 mod ward;
 
@@ -80,6 +81,7 @@ pub use light::{Emitter, EmitterKind, Spot};
 pub use mirror::Mirror;
 pub use mist::{Mist, MAX_SCATTER_SOURCES};
 pub use normal::{fresnel_estimate, Normal, NormalKind, NormalShade};
+pub use prism::{Prism, PrismShade, Redirection};
 pub use scatter::{
     lobe_samples, roulette, AmbientLobe, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
     ShadeParams, SpawnKind, SpecularRay,
@@ -116,6 +118,9 @@ pub enum Material {
     Mist(Mist),
     /// plasfunc, metfunc, transfunc, plasdata, metdata, transdata, BRTDfunc (renderer only).
     BrdfFunc(BrdfFunc),
+    /// prism1, prism2: light redirection (renderer only, as RADIANCE's photon map refuses
+    /// them).
+    Prism(Prism),
 }
 
 /// A hit prepared for the renderer, or what to do instead of shading.
@@ -139,6 +144,8 @@ pub enum Shade {
     Dielectric(DielectricShade),
     Glass(GlassShade),
     BrdfFunc(BrdfShade),
+    /// prism1/prism2: the redirected rays.
+    Prism(PrismShade),
 }
 
 /// What a shadow ray toward a light source does at a surface.
@@ -217,6 +224,7 @@ impl Material {
             | T::MetData
             | T::TransData
             | T::BrtdFunc => Material::BrdfFunc(BrdfFunc::parse(prim, search)?),
+            T::Prism1 | T::Prism2 => Material::Prism(Prism::parse(prim, search)?),
             kind => {
                 return Err(MaterialError::NotYetSupported {
                     prim: PrimLabel::of(prim),
@@ -271,6 +279,12 @@ impl Material {
                 m.shade(frame, params, &ray)
                     .map_or(Shade::PassThrough, Shade::BrdfFunc)
             }
+            Material::Prism(m) => Shade::Prism(m.shade(&crate::func::ray::RayVars {
+                dir: frame.dir,
+                normal: frame.normal,
+                rdot: frame.rod(),
+                ..Default::default()
+            })),
         }
     }
 
@@ -286,6 +300,7 @@ impl Material {
             Material::BrdfFunc(m) => m
                 .shade(frame, params, ray)
                 .map_or(Shade::PassThrough, Shade::BrdfFunc),
+            Material::Prism(m) => Shade::Prism(m.shade(ray)),
             _ => self.shade(frame, params),
         }
     }
@@ -328,6 +343,8 @@ impl Material {
                 }
             }
             Material::BrdfFunc(_) => ShadowHit::Blocked,
+            // Only shadow rays toward its own virtual sources pass (render/relay.rs).
+            Material::Prism(_) => ShadowHit::Blocked,
         }
     }
 
@@ -360,7 +377,7 @@ impl Material {
                 outcome: PhotonOutcome::Transfer,
             },
             // Refused by mkpmap's material check (the photon map does not support them).
-            Material::BrdfFunc(_) => PhotonScatter::absorbed(),
+            Material::BrdfFunc(_) | Material::Prism(_) => PhotonScatter::absorbed(),
         }
     }
 
@@ -390,7 +407,8 @@ impl Material {
             Material::Emitter(_)
             | Material::Antimatter(_)
             | Material::Mist(_)
-            | Material::BrdfFunc(_) => false,
+            | Material::BrdfFunc(_)
+            | Material::Prism(_) => false,
         }
     }
 
@@ -445,6 +463,7 @@ impl Shade {
             Shade::Dielectric(s) => s.rays(),
             Shade::Glass(s) => s.rays(),
             Shade::BrdfFunc(s) => s.specular_rays(),
+            Shade::Prism(s) => s.specular_rays(),
             _ => Vec::new(),
         }
     }

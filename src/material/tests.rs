@@ -783,8 +783,6 @@ fn argument_errors_name_the_primitive() {
         PrimType::ABsdf,
         PrimType::Ashik2,
         PrimType::WgmdFunc,
-        PrimType::Prism1,
-        PrimType::Prism2,
     ] {
         let e = parse(kind, &[], &[]).unwrap_err().to_string();
         assert!(

@@ -19,7 +19,8 @@ pub enum CheckError {
     Volume,
     #[error("contribution photon maps (-apC) are not yet supported")]
     Contribution,
-    /// A programmable material (plasfunc .. BRTDfunc): the photon map manual's section 2.1.
+    /// A programmable material (plasfunc .. BRTDfunc, the photon map manual's section 2.1) or
+    /// a light-redirecting prism1/prism2.
     #[error("{0}: this material type is currently not supported by the photon map")]
     Unsupported(String),
 }
@@ -34,6 +35,10 @@ pub fn materials(world: &World, requests: &[MapRequest]) -> Result<(), CheckErro
         specular |= m.has_specular();
         if let Material::BrdfFunc(b) = m {
             unsupported.get_or_insert_with(|| b.compiled.code.label.clone());
+        }
+        // prism1/prism2: RADIANCE's mkpmap stops at the first photon that meets one.
+        if let Material::Prism(p) = m {
+            unsupported.get_or_insert_with(|| p.compiled.code.label.clone());
         }
     });
     if let Some(label) = unsupported {

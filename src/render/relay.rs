@@ -223,6 +223,9 @@ impl Tracer {
             return Rgb::BLACK;
         }
         let root = &self.world().sources[v.root];
+        // Past a prism the path's direction comes from functions: no pretest shortcut, and
+        // the last leg must find the source.
+        let redirected = v.redirected(&relays.mirrors);
         let mut trans = Rgb::WHITE;
         let mut from = *hit;
         for (k, leg) in legs.iter().enumerate() {
@@ -236,13 +239,16 @@ impl Tracer {
                             m.radius,
                         ) * 4.0;
                     match self.leg_transmission(ray, reach.max(0.0), None, root) {
-                        Some(t) => trans *= t,
+                        Some(t) => trans *= t * leg.coef,
                         None => return Rgb::BLACK,
                     }
-                    if k == 0 && v.unobstructed {
+                    if k == 0 && v.unobstructed && !redirected {
                         return trans;
                     }
                     from = surface_point(leg.origin + leg.dir * leg.length, m.normal, m.radius);
+                }
+                None if redirected => {
+                    trans *= self.redirected_leg(&from, leg.dir, root);
                 }
                 None => {
                     let s = SourceSample {
@@ -267,6 +273,47 @@ impl Tracer {
         };
         self.leg_transmission(ray, reach, Some(src), src)
             .unwrap_or(Rgb::BLACK)
+    }
+
+    /// The last leg of a path through a prism: its direction must reach the source (a
+    /// distant one within its cone; a local one by hitting it).
+    fn redirected_leg(&self, from: &Hit, dir: DVec3, src: &LightSource) -> Rgb {
+        if let crate::source::SourceShape::Distant {
+            direction,
+            half_angle,
+            ..
+        } = &src.shape
+        {
+            if dir.dot(*direction) < half_angle.cos() {
+                return Rgb::BLACK;
+            }
+            let s = SourceSample {
+                dir,
+                dist: f64::INFINITY,
+                omega: 0.0,
+            };
+            return self.leg_to_source(from, &s, src);
+        }
+        // Local: find the source along the ray, then test the way there.
+        let world = self.world();
+        let mut ray = from.spawn_ray(dir);
+        let mut travelled = 0.0;
+        for _ in 0..MAX_LEG_PASSES {
+            let Some(h) = world.geometry.intersect(&ray, f64::INFINITY) else {
+                return Rgb::BLACK;
+            };
+            travelled += h.t;
+            if src.is_hit_by(&h) {
+                let s = SourceSample {
+                    dir,
+                    dist: travelled,
+                    omega: 0.0,
+                };
+                return self.leg_to_source(from, &s, src);
+            }
+            ray = h.spawn_ray(dir);
+        }
+        Rgb::BLACK
     }
 
     /// What passes along `ray` up to `reach` (or until `target` is hit): `None` if blocked.

@@ -1,5 +1,6 @@
 //! Virtual light sources (RADIANCE's "relays", `-dr`): the images of light sources in planar
-//! mirrors, which the direct calculation samples like ordinary sources.
+//! mirrors and light-redirecting `prism1`/`prism2` surfaces, which the direct calculation
+//! samples like ordinary sources.
 //!
 //! As in RADIANCE (`virtuals.c`, `m_mirror.c`): every top-scene polygon or ring whose
 //! material is `mirror` is a relay surface. Each source in front of a relay gets an image
@@ -11,20 +12,32 @@
 //! send (RADIANCE's spot around the relay). The light arriving is the source's radiance
 //! times the product of the relays' reflectances.
 //!
+//! Prisms (RADIANCE's `m_direct.c`, `dir_proj`): every direction of a top-scene polygon or
+//! ring made of `prism1` (one) or `prism2` (two) is a relay of its own. A source's image is
+//! its projection through the surface's plane by the shear the functions give at the
+//! surface's centre for light arriving from the source ([`crate::material::Prism::projection`],
+//! mirrored too when the light is sent back to the source's side). A path toward such an
+//! image must meet the surface (from either side); there the functions, evaluated for the
+//! path's ray with `DxA DyA DzA` toward the source relayed, give the onward direction and
+//! the coefficient (the [`Leg::coef`]). Beyond a prism the distance to the source is not
+//! known, so the last leg must find the source itself ([`VirtualSource::redirected`]). A
+//! relay never images the images of the same surface.
+//!
 //! What this module does not do is trace shadows: the renderer tests each path (and runs
 //! RADIANCE's `-dp` visibility pretest) with its own shadow rays.
 //!
-//! Not handled: `prism1`/`prism2` relays and mirrors used as an `illum`'s alternate (RADIANCE
-//! supports both), patterns on mirrors (the bare reflectance is used), and relays inside
-//! instances or meshes (RADIANCE ignores those too).
+//! Not handled: mirrors and prisms used as an `illum`'s alternate (RADIANCE supports that),
+//! patterns on mirrors (the bare reflectance is used), and relays inside instances or
+//! meshes (RADIANCE ignores those too).
 
 use super::{LightSource, SourceShape};
 use crate::geom::polygon::Vertices;
 use crate::geom::{Polygon, Ray, Ring, Warnings};
-use crate::material::{EmitterKind, Material, Rgb};
+use crate::func::ray::RayVars;
+use crate::material::{EmitterKind, Material, Prism, Rgb};
 use crate::scene::{Modifier, ObjIndex, PrimType};
 use crate::world::{TableId, World};
-use glam::DVec3;
+use glam::{DAffine3, DVec3};
 
 /// A planar mirror that relays light.
 #[derive(Clone, Debug)]
@@ -41,7 +54,17 @@ pub struct RelayMirror {
     /// Centre and radius of the smallest disc about the centre holding the surface.
     pub centre: DVec3,
     pub radius: f64,
+    /// A prism1/prism2 direction (`None`: a mirror).
+    pub redirect: Option<RelayPrism>,
     shape: MirrorShape,
+}
+
+/// One direction of a light-redirecting surface.
+#[derive(Clone, Copy, Debug)]
+pub struct RelayPrism {
+    pub prism: Prism,
+    /// Which of its directions (0, or 1 for prism2's second).
+    pub projection: usize,
 }
 
 #[derive(Clone, Debug)]
@@ -76,8 +99,9 @@ impl RelayMirror {
 }
 
 /// The relay surfaces of a world: top-scene polygons and rings made of `mirror` (with or
-/// without an alternate material). Other surfaces made of mirror are named in the warnings,
-/// as RADIANCE's "secondary sources not supported".
+/// without an alternate material), and one relay per direction of those made of `prism1`
+/// or `prism2`. Other surfaces made of these are named in the warnings, as RADIANCE's
+/// "secondary sources not supported".
 pub fn relay_mirrors(world: &World) -> (Vec<RelayMirror>, Vec<String>) {
     let mut mirrors = Vec::new();
     let mut warnings = Vec::new();
@@ -91,8 +115,18 @@ pub fn relay_mirrors(world: &World) -> (Vec<RelayMirror>, Vec<String>) {
         let Some(entry) = world.material_in(TableId::Scene(0), m) else {
             continue;
         };
-        let Material::Mirror(mirror) = entry.material else {
-            continue;
+        let (color, redirects) = match entry.material {
+            Material::Mirror(mirror) => (mirror.color, Vec::new()),
+            Material::Prism(prism) => (
+                Rgb::WHITE,
+                (0..prism.direction_count())
+                    .map(|projection| RelayPrism {
+                        prism: *prism,
+                        projection,
+                    })
+                    .collect(),
+            ),
+            _ => continue,
         };
         let mut w = Warnings::default();
         let r = &prim.args.reals;
@@ -101,7 +135,7 @@ pub fn relay_mirrors(world: &World) -> (Vec<RelayMirror>, Vec<String>) {
             PrimType::Ring => Ring::from_args(r, &mut w).ok().map(MirrorShape::Ring),
             _ => {
                 warnings.push(format!(
-                    "{} \"{}\": secondary sources not supported (only polygon and ring mirrors relay light)",
+                    "{} \"{}\": secondary sources not supported (only polygon and ring mirrors and prisms relay light)",
                     prim.kind, prim.name
                 ));
                 None
@@ -124,16 +158,27 @@ pub fn relay_mirrors(world: &World) -> (Vec<RelayMirror>, Vec<String>) {
         if radius <= 0.0 {
             continue;
         }
-        mirrors.push(RelayMirror {
+        let relay = RelayMirror {
             prim: i as ObjIndex,
             name: prim.name.clone(),
             normal,
             offset,
-            color: mirror.color,
+            color,
             centre,
             radius,
+            redirect: None,
             shape,
-        });
+        };
+        if redirects.is_empty() {
+            mirrors.push(relay);
+        } else {
+            for r in redirects {
+                mirrors.push(RelayMirror {
+                    redirect: Some(r),
+                    ..relay.clone()
+                });
+            }
+        }
     }
     (mirrors, warnings)
 }
@@ -152,11 +197,41 @@ pub struct VirtualSource {
     /// The relays a path to this image reflects off, as indices into the mirror list,
     /// nearest the lit point first.
     pub path: Vec<usize>,
-    /// Product of the relays' reflectances.
+    /// Where the source each relay of `path` relays lies (same order): the image beyond
+    /// it, or the real source (prisms' `DxA DyA DzA`).
+    pub aims: Vec<Aim>,
+    /// Product of the relays' reflectances (prisms' coefficients come per path, with the
+    /// legs).
     pub coefficient: Rgb,
     /// The `-dp` pretest found the relay's view of the parent unobstructed: only the leg
     /// to the first relay needs a shadow ray.
     pub unobstructed: bool,
+}
+
+/// Where a relayed source lies, seen from a relay.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Aim {
+    /// A local source's centre.
+    Point(DVec3),
+    /// A distant source's direction.
+    Direction(DVec3),
+}
+
+impl Aim {
+    fn of(src: &LightSource) -> Aim {
+        match &src.shape {
+            SourceShape::Distant { direction, .. } => Aim::Direction(*direction),
+            shape => Aim::Point(shape.centre()),
+        }
+    }
+
+    /// Unit direction from `p` toward it (zero when at it).
+    pub fn from(&self, p: DVec3) -> DVec3 {
+        match self {
+            Aim::Direction(d) => *d,
+            Aim::Point(c) => (*c - p).normalize_or_zero(),
+        }
+    }
 }
 
 /// One straight piece of a path toward an image.
@@ -164,16 +239,27 @@ pub struct VirtualSource {
 pub struct Leg {
     pub origin: DVec3,
     pub dir: DVec3,
-    /// Distance to the relay this leg ends on, or to the real source's sample point.
+    /// Distance to the relay this leg ends on, or to the real source's sample point
+    /// (infinite past a prism: the last leg must find the source).
     pub length: f64,
     /// The relay the leg ends on (`None`: the last leg, to the real source).
     pub mirror: Option<usize>,
+    /// The prism coefficient where the leg ends (1 for mirrors and the last leg).
+    pub coef: f64,
 }
 
 impl VirtualSource {
     /// The light-source radiance this image sends before the relays' reflectance.
     pub fn radiance(&self) -> Rgb {
         self.source.radiance()
+    }
+
+    /// Some relay of the path is a prism: the path's direction after it comes from
+    /// functions, so the last leg must be checked to reach the source.
+    pub fn redirected(&self, mirrors: &[RelayMirror]) -> bool {
+        self.path
+            .iter()
+            .any(|&i| mirrors.get(i).is_some_and(|m| m.redirect.is_some()))
     }
 
     /// The real path from `origin` toward a sample of this image in unit direction `dir` at
@@ -189,11 +275,11 @@ impl VirtualSource {
     ) -> bool {
         legs.clear();
         let (mut o, mut d, mut rest) = (origin, dir, dist);
-        for &mi in &self.path {
+        for (k, &mi) in self.path.iter().enumerate() {
             let Some(m) = mirrors.get(mi) else {
                 return false;
             };
-            if d.dot(m.normal) >= 0.0 {
+            if m.redirect.is_none() && d.dot(m.normal) >= 0.0 {
                 return false;
             }
             let ray = Ray {
@@ -204,21 +290,47 @@ impl VirtualSource {
             let Some(t) = m.intersect(&ray, rest) else {
                 return false;
             };
+            let at = o + d * t;
+            let (next, coef) = match &m.redirect {
+                None => (m.reflect_dir(d).normalize(), 1.0),
+                Some(r) => {
+                    let toward = self.aims.get(k).map_or(DVec3::ZERO, |a| a.from(at));
+                    let vars = RayVars {
+                        dir: d,
+                        normal: m.normal,
+                        point: at,
+                        dist: t,
+                        shadow_dist: t,
+                        rdot: -d.dot(m.normal),
+                        uv: [0.0; 2],
+                    };
+                    match r.prism.redirect(r.projection, &vars, toward) {
+                        Some(x) => (x.dir, x.coef),
+                        None => return false,
+                    }
+                }
+            };
             legs.push(Leg {
                 origin: o,
                 dir: d,
                 length: t,
                 mirror: Some(mi),
+                coef,
             });
-            o += d * t;
-            d = m.reflect_dir(d).normalize();
-            rest -= t;
+            o = at;
+            d = next;
+            rest = if m.redirect.is_some() {
+                f64::INFINITY
+            } else {
+                rest - t
+            };
         }
         legs.push(Leg {
             origin: o,
             dir: d,
             length: rest,
             mirror: None,
+            coef: 1.0,
         });
         true
     }
@@ -247,7 +359,10 @@ pub fn project_sources(
                     Some(p) => (out[p].source.clone(), out[p].path.first().copied()),
                 };
                 for (mi, m) in mirrors.iter().enumerate() {
-                    if Some(mi) == last || out.len() >= max_images {
+                    // A surface never relays its own images (a prism2's two directions are
+                    // one surface).
+                    if last.is_some_and(|l| mirrors[l].prim == m.prim) || out.len() >= max_images
+                    {
                         continue;
                     }
                     if let Some(prev) = last {
@@ -258,12 +373,14 @@ pub fn project_sources(
                     let Some(image) = reflect_source(&src, m) else {
                         continue;
                     };
-                    let (path, coefficient) = match parent {
-                        None => (vec![mi], m.color),
+                    let (path, aims, coefficient) = match parent {
+                        None => (vec![mi], vec![Aim::of(&src)], m.color),
                         Some(p) => {
                             let mut path = vec![mi];
                             path.extend_from_slice(&out[p].path);
-                            (path, out[p].coefficient * m.color)
+                            let mut aims = vec![Aim::of(&src)];
+                            aims.extend_from_slice(&out[p].aims);
+                            (path, aims, out[p].coefficient * m.color)
                         }
                     };
                     out.push(VirtualSource {
@@ -271,6 +388,7 @@ pub fn project_sources(
                         root,
                         parent,
                         path,
+                        aims,
                         coefficient,
                         unobstructed: false,
                     });
@@ -296,8 +414,12 @@ fn beyond_relay(prev: &RelayMirror, m: &RelayMirror) -> bool {
 }
 
 /// The image of `src` in `m`, if some of `src` is in front of the mirror (RADIANCE's
-/// `mir_proj` extreme-point test) and, for glows, within their radius of it.
+/// `mir_proj` extreme-point test) and, for glows, within their radius of it; for a prism
+/// relay, its projection ([`project_source`]).
 pub fn reflect_source(src: &LightSource, m: &RelayMirror) -> Option<LightSource> {
+    if let Some(r) = &m.redirect {
+        return project_source(src, m, r);
+    }
     let front = match &src.shape {
         SourceShape::Distant {
             direction,
@@ -408,4 +530,144 @@ fn reflect_shape(shape: &SourceShape, m: &RelayMirror) -> Option<SourceShape> {
             solid_angle: *solid_angle,
         },
     })
+}
+
+/// The image of `src` through one direction of a prism (RADIANCE's `dir_proj` and
+/// `makevsrc`): light from the source toward the relay's centre must meet the surface, and
+/// the functions there must redirect it (not straight through, not along the plane).
+pub fn project_source(src: &LightSource, m: &RelayMirror, r: &RelayPrism) -> Option<LightSource> {
+    let (origin, incoming) = match &src.shape {
+        SourceShape::Distant { direction, .. } => {
+            (m.centre + *direction * (2.0 * m.radius + 1.0), -*direction)
+        }
+        shape => {
+            let from = shape.centre();
+            let d = (m.centre - from).normalize_or_zero();
+            if d == DVec3::ZERO {
+                return None;
+            }
+            (from, d)
+        }
+    };
+    let test = Ray {
+        origin,
+        dir: incoming,
+        t_min: 0.0,
+    };
+    m.intersect(&test, f64::INFINITY)?;
+    let pm = r
+        .prism
+        .projection(r.projection, m.centre, incoming, m.normal, m.offset)?;
+    if pm.abs_diff_eq(DAffine3::IDENTITY, 1e-12) {
+        return None;
+    }
+    if let EmitterKind::Glow { max_radius } = src.emitter.kind {
+        let d = (src.shape.centre() - m.centre).length() - m.radius;
+        if max_radius <= 0.0 || d > max_radius {
+            return None;
+        }
+    }
+    let shape = transform_shape(&src.shape, &pm)?;
+    let mut emitter = src.emitter;
+    if let EmitterKind::Spot(spot) = &mut emitter.kind {
+        spot.aim = pm.transform_vector3(spot.aim).normalize_or_zero();
+        if spot.aim == DVec3::ZERO {
+            return None;
+        }
+    }
+    Some(LightSource {
+        prim: src.prim,
+        name: format!("{} through {}", src.name, m.name),
+        material: src.material,
+        emitter,
+        shape,
+        spot_mean_cosine: src.spot_mean_cosine,
+    })
+}
+
+/// A source shape under an affine projection (points through it, directions through its
+/// linear part, sizes kept as RADIANCE keeps a source's radius).
+fn transform_shape(shape: &SourceShape, pm: &DAffine3) -> Option<SourceShape> {
+    let dir = |v: DVec3| {
+        let w = pm.transform_vector3(v).normalize_or_zero();
+        (w != DVec3::ZERO).then_some(w)
+    };
+    Some(match shape {
+        SourceShape::Polygon { polygon, .. } => {
+            let mut points: Vec<DVec3> = polygon
+                .vertices
+                .iter()
+                .map(|p| pm.transform_point3(*p))
+                .collect();
+            // A mirroring projection reverses the winding: reversing it again keeps the
+            // image's front facing where the relayed light goes.
+            if pm.matrix3.determinant() < 0.0 {
+                points.reverse();
+            }
+            let mut w = Warnings::default();
+            SourceShape::polygon(Polygon::new(Vertices::new(points), &mut w).ok()?)
+        }
+        SourceShape::Sphere { centre, radius } => SourceShape::Sphere {
+            centre: pm.transform_point3(*centre),
+            radius: *radius,
+        },
+        SourceShape::Ring {
+            centre,
+            normal,
+            inner,
+            outer,
+        } => SourceShape::Ring {
+            centre: pm.transform_point3(*centre),
+            normal: dir(*normal)?,
+            inner: *inner,
+            outer: *outer,
+        },
+        SourceShape::Cylinder {
+            base,
+            axis,
+            length,
+            radius,
+            inward,
+        } => {
+            let a = pm.transform_vector3(*axis * *length);
+            SourceShape::Cylinder {
+                base: pm.transform_point3(*base),
+                axis: dir(*axis)?,
+                length: a.length(),
+                radius: *radius,
+                inward: *inward,
+            }
+        }
+        SourceShape::Distant {
+            direction,
+            half_angle,
+            solid_angle,
+        } => SourceShape::Distant {
+            direction: dir(*direction)?,
+            half_angle: *half_angle,
+            solid_angle: *solid_angle,
+        },
+    })
+}
+
+#[cfg(test)]
+mod prism_tests {
+    use super::*;
+    use crate::scene::{load_str, LoadOptions};
+
+    #[test]
+    fn sun_through_a_constant_prism() {
+        let text = "void light sunmat 0 0 3 1000 1000 1000\nsunmat source sun 0 0 4 0 0 1 0.5\n\
+            void plastic floormat 0 0 5 .5 .5 .5 0 0\n\
+            floormat polygon floor 0 0 12 -5 -5 0 5 -5 0 5 5 0 -5 5 0\n\
+            void prism1 redir 5 .6 if(Dz,0,.5) 0 if(Dz,1,-1) .\n0\n0\n\
+            redir polygon window 0 0 12 -1 -1 2 1 -1 2 1 1 2 -1 1 2\n";
+        let scene = load_str(text, "test", &LoadOptions::default()).expect("parses");
+        let world = World::from_scene(scene).expect("builds");
+        let (mirrors, warnings) = relay_mirrors(&world);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert_eq!(mirrors.len(), 1);
+        let images = project_sources(&world.sources, &mirrors, 2, 100);
+        assert_eq!(images.len(), 1, "{images:?}");
+    }
 }
