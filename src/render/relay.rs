@@ -232,8 +232,13 @@ impl Tracer {
             match leg.mirror.and_then(|i| relays.mirrors.get(i)) {
                 Some(m) => {
                     let ray = from.spawn_ray(leg.dir);
-                    // Stop short of the relay: it is known to be there (unfold found it).
-                    let reach = leg.length
+                    // Stop short of the relay: it is known to be there (unfold found it),
+                    // measured from the spawned origin (a sensor's offset can be larger
+                    // than the margin).
+                    let to_relay = m
+                        .intersect(&ray, 2.0 * leg.length + 1.0)
+                        .unwrap_or(leg.length);
+                    let reach = to_relay
                         - crate::geom::ray::offset_distance(
                             ray.origin + leg.dir * leg.length,
                             m.radius,
@@ -557,5 +562,35 @@ mod tests {
         let two = one + RHO * RHO * e(7.0);
         close(down(&t1, p), one, 2e-3, "-dr 1");
         close(down(&t2, p), two, 2e-3, "-dr 2");
+    }
+
+    /// The sun overhead through a horizontal prism1 pane at z = 2 that sends light along
+    /// (0.5, 0, -1) with coefficient 0.6 (and rays going up straight up): the floor under
+    /// x in [0, 2] sees the virtual sun along (-0.5, 0, 1), so E = 0.6 E_sun cos, with
+    /// cos = 1/sqrt(1.25); the pane's own shadow (x in [-1, 1]) gets no real sun. RADIANCE
+    /// 6.0a's rtrace -I gives 0.03209816 and 0.09190956 at x = 0.5 and 1.5.
+    #[test]
+    fn sun_through_a_prism() {
+        let text = "void light sunmat 0 0 3 1000 1000 1000\nsunmat source sun 0 0 4 0 0 1 0.5\n\
+            void plastic floormat 0 0 5 .5 .5 .5 0 0\n\
+            floormat polygon floor 0 0 12 -5 -5 0 5 -5 0 5 5 0 -5 5 0\n\
+            void prism1 redir 5 .6 if(Dz,0,.5) 0 if(Dz,1,-1) .\n0\n0\n\
+            redir polygon window 0 0 12 -1 -1 2 1 -1 2 1 1 2 -1 1 2\n";
+        let scene = load_str(text, "test", &LoadOptions::default()).expect("parses");
+        let w = Arc::new(World::from_scene(scene).expect("builds"));
+        let t = tracer(w, 1);
+        assert_eq!(t.virtual_source_count(), 1);
+        let req = TraceRequest {
+            irradiance_at_hit: false,
+            sample_index: 0,
+        };
+        let e = |x: f64| t.irradiance(DVec3::new(x, 0.0, 1e-3), DVec3::Z, &req).r;
+        let sun = 1000.0 * 2.0 * PI * (1.0 - 0.25f64.to_radians().cos());
+        let virt = 0.6 * sun / 1.25f64.sqrt();
+        // Sampling the sun's disc and the image's: within 1e-4 relative of the closed form.
+        close(e(0.5), virt, 1e-4, "virtual only");
+        close(e(1.5), virt + sun, 1e-4, "virtual and real");
+        close(e(3.0), sun, 1e-4, "real only");
+        assert_eq!(e(-0.5), 0.0, "in the pane's shadow, outside its beam");
     }
 }
