@@ -21,6 +21,7 @@ mod mkpmap_emission;
 mod modifiers;
 mod oconv;
 mod peer_renders;
+mod prism_material;
 mod picture_tools;
 mod pmapbench;
 mod rcalc;

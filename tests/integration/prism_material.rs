@@ -1,0 +1,167 @@
+//! prism1 and prism2 through rtrace and mkpmap: a sun overhead through a horizontal pane at
+//! z = 2 (x, y in [-1, 1]) over a grey floor at z = 0.
+//!
+//! The panes' functions send light arriving from above along (0.5, 0, -1) (prism1, and
+//! prism2's first direction, coefficient 0.6) and (-0.5, 0, -1) (prism2's second, 0.3),
+//! and anything going up straight up, so shadow rays and view rays reach the sun. The
+//! virtual sun then lies along (-0.5, 0, 1) (resp. (0.5, 0, 1)), and by the geometry the
+//! lit patch is the pane's shadow shifted by 1 in x: x in [0, 2] (resp. [-2, 0]), with
+//! irradiance `coef E_sun cos`, cos = 1/sqrt(1.25), while the pane blocks the real sun
+//! over x in [-1, 1] (RADIANCE blocks shadow rays aimed at other sources).
+//!
+//! Expected values: the closed forms above, and RADIANCE 6.0a's `rtrace -h -I -ab 0` on the
+//! same scenes (run in this sandbox, December 2026; printed to 7 digits). Irradiances from
+//! the distant sun hold to 1e-5 relative (our solid angle of the sun is RADIANCE's, and
+//! the values are printed to 7 digits); the bulb seen through a prism holds to 1e-3, the
+//! difference between our sampling of a sphere source and RADIANCE's.
+
+use crate::common::{run_tool, run_tool_with_input, scene_octree};
+
+const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
+const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
+
+const SUN: &str = "void light sunmat 0 0 3 1000 1000 1000\nsunmat source sun 0 0 4 0 0 1 0.5\n";
+const FLOOR: &str = "void plastic floormat 0 0 5 .5 .5 .5 0 0\n\
+                     floormat polygon floor 0 0 12 -5 -5 0 5 -5 0 5 5 0 -5 5 0\n";
+const PANE: &str = "polygon window 0 0 12 -1 -1 2 1 -1 2 1 1 2 -1 1 2\n";
+
+/// The function file: up-going rays go straight up, down-going ones along (+-0.5, 0, -1).
+const CAL: &str = "coef1 = .6; dx1 = if(Dz, 0, .5); dy1 = 0; dz1 = if(Dz, 1, -1);\n\
+                   coef2 = .3; dx2 = if(Dz, 0, -.5); dy2 = 0; dz2 = if(Dz, 1, -1);\n";
+
+const PRISM1: &str = "void prism1 redir 5 coef1 dx1 dy1 dz1 redir.cal\n0\n0\n";
+const PRISM2: &str =
+    "void prism2 redir 9 coef1 dx1 dy1 dz1 coef2 dx2 dy2 dz2 redir.cal\n0\n0\n";
+
+/// The sun's irradiance on the floor: L 2 pi (1 - cos 0.25 deg).
+fn sun_e() -> f64 {
+    1000.0 * 2.0 * std::f64::consts::PI * (1.0 - 0.25f64.to_radians().cos())
+}
+
+/// rtrace of `rays` over `scene` with `opts`: the red values.
+fn trace(scene: &str, opts: &[&str], rays: &str) -> Vec<f64> {
+    let (dir, _) = scene_octree(scene);
+    std::fs::write(dir.path().join("redir.cal"), CAL).unwrap();
+    let mut args = vec!["-h"];
+    args.extend_from_slice(opts);
+    args.push("scene.oct");
+    let out = run_tool_with_input(RTRACE, &args, rays.as_bytes(), dir.path());
+    assert!(
+        out.status.success(),
+        "rtrace {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
+        .collect()
+}
+
+/// Irradiance sensors on the floor facing up at these x (y = 0).
+fn sensors(xs: &[f64]) -> String {
+    xs.iter().map(|x| format!("{x} 0 0.001 0 0 1\n")).collect()
+}
+
+fn close(got: f64, want: f64, rel: f64, what: &str) {
+    assert!(
+        (got - want).abs() <= rel * want.abs().max(1e-12),
+        "{what}: got {got}, want {want} (rel tol {rel})"
+    );
+}
+
+#[test]
+fn prism1_moves_the_sun_patch_and_scales_it_by_coef() {
+    let scene = format!("{SUN}{FLOOR}{PRISM1}redir {PANE}");
+    let xs = [-1.5, -0.5, 0.5, 1.5, 3.0];
+    let e = trace(&scene, &["-I", "-ab", "0"], &sensors(&xs));
+    let sun = sun_e();
+    let virt = 0.6 * sun / 1.25f64.sqrt();
+    // x = -1.5: real sun only; -0.5: in the pane's shadow, outside the moved patch.
+    close(e[0], sun, 1e-5, "x = -1.5 (real sun)");
+    assert_eq!(e[1], 0.0, "x = -0.5: shadowed and not relayed");
+    close(e[2], virt, 1e-5, "x = 0.5 (virtual only)");
+    close(e[3], virt + sun, 1e-5, "x = 1.5 (virtual and real)");
+    close(e[4], sun, 1e-5, "x = 3 (real sun)");
+    // RADIANCE 6.0a on the same scene.
+    close(e[2], 3.209816e-2, 1e-5, "x = 0.5 against RADIANCE");
+    close(e[3], 9.190956e-2, 1e-5, "x = 1.5 against RADIANCE");
+    // Without relays the pane only blocks.
+    let e0 = trace(&scene, &["-I", "-ab", "0", "-dr", "0"], &sensors(&xs));
+    assert_eq!(e0[2], 0.0, "-dr 0: no virtual sun");
+    close(e0[3], sun, 1e-5, "-dr 0: real sun only at x = 1.5");
+}
+
+#[test]
+fn prism2_splits_the_sun_into_two_patches() {
+    let scene = format!("{SUN}{FLOOR}{PRISM2}redir {PANE}");
+    let xs = [-1.5, -0.5, 0.5, 1.5, 3.0];
+    let e = trace(&scene, &["-I", "-ab", "0"], &sensors(&xs));
+    let sun = sun_e();
+    let cos = 1.0 / 1.25f64.sqrt();
+    // Patch of direction 1 over x in [0, 2], of direction 2 over x in [-2, 0].
+    close(e[0], sun + 0.3 * sun * cos, 1e-5, "x = -1.5 (real + second)");
+    close(e[1], 0.3 * sun * cos, 1e-5, "x = -0.5 (second only)");
+    close(e[2], 0.6 * sun * cos, 1e-5, "x = 0.5 (first only)");
+    close(e[3], sun + 0.6 * sun * cos, 1e-5, "x = 1.5 (real + first)");
+    close(e[4], sun, 1e-5, "x = 3 (real sun)");
+    // RADIANCE 6.0a on the same scene.
+    close(e[0], 7.586048e-2, 1e-5, "x = -1.5 against RADIANCE");
+    close(e[1], 1.604908e-2, 1e-5, "x = -0.5 against RADIANCE");
+}
+
+#[test]
+fn view_rays_are_redirected_with_the_coefficients() {
+    // Looking up through the pane: straight up onto the sun (radiance 1000) times coef;
+    // prism2 sends both rays up, 0.6 + 0.3. Looking down through it from above: along
+    // (0.5, 0, -1) onto the floor at x = 0.5, lit by the virtual sun only.
+    let rays = "0 0 1 0 0 1\n0 0 1 0.1 0 1\n-0.5 0 3 0 0 -1\n";
+    let v1 = trace(
+        &format!("{SUN}{FLOOR}{PRISM1}redir {PANE}"),
+        &["-ab", "0"],
+        rays,
+    );
+    close(v1[0], 600.0, 1e-6, "prism1 up");
+    close(v1[1], 600.0, 1e-6, "prism1 up, slanted");
+    let floor = 0.6 * 0.5 / std::f64::consts::PI * 0.6 * sun_e() / 1.25f64.sqrt();
+    close(v1[2], floor, 1e-5, "prism1 down onto the floor");
+    close(v1[2], 3.065149e-3, 1e-5, "prism1 down against RADIANCE");
+    let v2 = trace(
+        &format!("{SUN}{FLOOR}{PRISM2}redir {PANE}"),
+        &["-ab", "0"],
+        rays,
+    );
+    close(v2[0], 900.0, 1e-6, "prism2 up");
+}
+
+#[test]
+fn a_bulb_relayed_toward_its_own_direction() {
+    // A bulb above the pane; the function sends shadow rays toward the relayed source
+    // (DxA DyA DzA), so every floor point under the pane's beam sees it at coef 0.6.
+    let scene = format!(
+        "void light bulbmat 0 0 3 50 50 50\nbulbmat sphere bulb 0 0 4 0.3 0 3.5 0.05\n{FLOOR}\
+         void prism1 redir 5 .6 if(Dz,DxA,.5) if(Dz,DyA,0) if(Dz,DzA,-1) .\n0\n0\nredir {PANE}"
+    );
+    let pts = "-0.5 0 0.001 0 0 1\n0.5 0 0.001 0 0 1\n1.5 0 0.001 0 0 1\n0.3 0.2 0.001 0 0 1\n";
+    let e = trace(&scene, &["-I", "-ab", "0"], pts);
+    // RADIANCE 6.0a on the same scene.
+    let radiance = [1.909989e-2, 1.607302e-2, 1.145230e-2, 1.683545e-2];
+    for (k, (got, want)) in e.iter().zip(radiance).enumerate() {
+        close(*got, want, 1e-3, &format!("point {k} against RADIANCE"));
+    }
+}
+
+#[test]
+fn mkpmap_refuses_prisms_as_radiance_cannot_trace_photons_through_them() {
+    let scene = format!("{SUN}{FLOOR}{PRISM1}redir {PANE}");
+    let (dir, _) = scene_octree(&scene);
+    std::fs::write(dir.path().join("redir.cal"), CAL).unwrap();
+    let out = run_tool(MKPMAP, &["-apg", "g.gpm", "1000", "scene.oct"], dir.path());
+    assert!(!out.status.success(), "mkpmap accepted a prism1");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("prism1 \"redir\"") && err.contains("not supported by the photon map"),
+        "{err}"
+    );
+    assert!(!dir.path().join("g.gpm").exists(), "a map was written");
+}
