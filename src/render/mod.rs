@@ -9,14 +9,13 @@
 //! * [`rpict`]: the `rpict` loop (a view's pixels with adaptive sampling, rows top down).
 //! * [`medium`]: participating media (`-me -ma -mg -ms`, `mist`) along ray segments.
 //! * [`analytic`]: a closed-form tracer for testing and benchmarking the drivers.
-//! * `relay`: virtual sources through planar mirrors (`-dr`, `-dp`).
+//! * `relay`: virtual sources through planar mirrors and prisms (`-dr`, `-dp`).
 //! * `patterned`: patterns, textures and mixtures applied at hits.
 //! * `supersample`: ambient super-sampling (`-as`).
 //! * `mirrored`: the mirrored/unmirrored split of `rtrace -o r x R X`.
 //! * [`irrcache`]: the irradiance cache (`-aa -ar -af -aw`) and the waves of work units
 //!   that keep it deterministic.
 //!
-//! Not yet supported by [`Tracer`]: virtual sources through prisms.
 
 mod ambient;
 pub mod analytic;
