@@ -102,8 +102,8 @@ impl Prism {
         let strings = check.strings(4 * n + 1, usize::MAX)?;
         check.no_ints()?;
         let reals = check.reals(&[prim.args.reals.len()])?;
-        let code = compile(search, strings, 4 * n, reals, label(prim))
-            .map_err(|e| code_error(prim, e))?;
+        let code =
+            compile(search, strings, 4 * n, reals, label(prim)).map_err(|e| code_error(prim, e))?;
         let mut directions = Vec::with_capacity(n);
         for k in 0..n {
             let h = |i: usize| code.handle(&strings[4 * k + i]);
@@ -137,16 +137,16 @@ impl Prism {
         };
         let result: Result<Option<(f64, DVec3)>, crate::func::EvalError> =
             with_evaluator(&c.code, &vars, |p| {
-            let coef = p.value(&h[0])?;
-            if coef <= FTINY {
-                return Ok(None);
-            }
-            let local = DVec3::new(p.value(&h[1])?, p.value(&h[2])?, p.value(&h[3])?);
-            Ok(Some((coef, local)))
-        });
+                let coef = p.value(&h[0])?;
+                if coef <= FTINY {
+                    return Ok(None);
+                }
+                let local = DVec3::new(p.value(&h[1])?, p.value(&h[2])?, p.value(&h[3])?);
+                Ok(Some((coef, local)))
+            });
         match result {
             Ok(Some((coef, local))) => {
-                let dir = self.to_world(local).normalize_or_zero();
+                let dir = self.world_direction(local).normalize_or_zero();
                 if dir == DVec3::ZERO || !dir.is_finite() {
                     errors::record(&c.code.label, &"zero redirection direction");
                     return None;
@@ -221,7 +221,7 @@ impl Prism {
     }
 
     /// A function-coordinate direction in world coordinates.
-    fn to_world(&self, local: DVec3) -> DVec3 {
+    fn world_direction(&self, local: DVec3) -> DVec3 {
         let m = self.compiled.code.xf.to_local.matrix3;
         if m == DMat3::IDENTITY {
             local
@@ -360,6 +360,9 @@ mod tests {
             pos: None,
         };
         let e = Prism::parse(&prim, &[]).unwrap_err().to_string();
-        assert!(e.contains("prism1") && e.contains("\"p\"") && e.contains("4 string"), "{e}");
+        assert!(
+            e.contains("prism1") && e.contains("\"p\"") && e.contains("4 string"),
+            "{e}"
+        );
     }
 }

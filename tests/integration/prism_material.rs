@@ -13,7 +13,9 @@
 //! same scenes (run in this sandbox, December 2026; printed to 7 digits). Irradiances from
 //! the distant sun hold to 1e-5 relative (our solid angle of the sun is RADIANCE's, and
 //! the values are printed to 7 digits); the bulb seen through a prism holds to 1e-3, the
-//! difference between our sampling of a sphere source and RADIANCE's.
+//! difference between our sampling of a sphere source and RADIANCE's. The peer suite's
+//! prism scenes (reduced to what the peer copy has) are compared with RADIANCE's pictures
+//! by region at the end.
 
 use crate::common::{run_tool, run_tool_with_input, scene_octree};
 
@@ -30,8 +32,7 @@ const CAL: &str = "coef1 = .6; dx1 = if(Dz, 0, .5); dy1 = 0; dz1 = if(Dz, 1, -1)
                    coef2 = .3; dx2 = if(Dz, 0, -.5); dy2 = 0; dz2 = if(Dz, 1, -1);\n";
 
 const PRISM1: &str = "void prism1 redir 5 coef1 dx1 dy1 dz1 redir.cal\n0\n0\n";
-const PRISM2: &str =
-    "void prism2 redir 9 coef1 dx1 dy1 dz1 coef2 dx2 dy2 dz2 redir.cal\n0\n0\n";
+const PRISM2: &str = "void prism2 redir 9 coef1 dx1 dy1 dz1 coef2 dx2 dy2 dz2 redir.cal\n0\n0\n";
 
 /// The sun's irradiance on the floor: L 2 pi (1 - cos 0.25 deg).
 fn sun_e() -> f64 {
@@ -100,7 +101,12 @@ fn prism2_splits_the_sun_into_two_patches() {
     let sun = sun_e();
     let cos = 1.0 / 1.25f64.sqrt();
     // Patch of direction 1 over x in [0, 2], of direction 2 over x in [-2, 0].
-    close(e[0], sun + 0.3 * sun * cos, 1e-5, "x = -1.5 (real + second)");
+    close(
+        e[0],
+        sun + 0.3 * sun * cos,
+        1e-5,
+        "x = -1.5 (real + second)",
+    );
     close(e[1], 0.3 * sun * cos, 1e-5, "x = -0.5 (second only)");
     close(e[2], 0.6 * sun * cos, 1e-5, "x = 0.5 (first only)");
     close(e[3], sun + 0.6 * sun * cos, 1e-5, "x = 1.5 (real + first)");
@@ -164,4 +170,142 @@ fn mkpmap_refuses_prisms_as_radiance_cannot_trace_photons_through_them() {
         "{err}"
     );
     assert!(!dir.path().join("g.gpm").exists(), "a map was written");
+}
+
+/// RADIANCE 6.0a's `rpict` of the peer suite's prism scenes reduced to what the peer copy
+/// has (no vase, the sky's picture pattern left out), 32x32 at `-ab 0 -pj 0`: mean
+/// brightness of the whole picture and of its quadrants (top left, top right, bottom
+/// left, bottom right), at `-dr 1` and `-dr 0`.
+const PEER_RADIANCE: [(&str, &str, [f64; 5]); 4] = [
+    (
+        "prism1",
+        "1",
+        [0.0615271, 0.076924, 0.0742597, 0.0369734, 0.0579511],
+    ),
+    (
+        "prism1",
+        "0",
+        [0.0555621, 0.076924, 0.0742597, 0.0369734, 0.0340914],
+    ),
+    (
+        "prism2",
+        "1",
+        [0.324567, 0.111706, 0.255127, 0.0369734, 0.894463],
+    ),
+    (
+        "prism2",
+        "0",
+        [0.26469, 0.076924, 0.0742597, 0.0369734, 0.870603],
+    ),
+];
+
+/// The peer prism scenes against RADIANCE's figures above, within 0.5 % (we measured at
+/// most 0.06 %: the two programs sample the sources' partitions at different points). The
+/// virtual sources carry the difference between the `-dr 1` and `-dr 0` rows (the bottom
+/// right quadrant of prism1, the top of prism2). Skipped without the peer suite.
+#[test]
+fn peer_prism_scenes_match_radiance_without_the_vase() {
+    use radphoton::picture::Picture;
+    let Some(peer) = crate::common::peer_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    // The sky without its missing picture pattern (what our tools do with a missing
+    // pattern file, where RADIANCE stops).
+    let sky = std::fs::read_to_string(peer.join("sunset_sky.rad")).unwrap();
+    let mut plain = String::new();
+    let mut skipping = false;
+    for line in sky.lines() {
+        if line.starts_with("void colorpict sunset_pat") {
+            skipping = true;
+        } else if skipping && line.trim().is_empty() {
+            skipping = false;
+            continue;
+        }
+        if !skipping {
+            plain.push_str(&line.replace("sunset_pat glow sky_glow", "void glow sky_glow"));
+            plain.push('\n');
+        }
+    }
+    let sky_path = dir.path().join("sky_plain.rad");
+    std::fs::write(&sky_path, plain).unwrap();
+    // The scene's `!genprism | xform` lines run our generators.
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_oconv"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let run = |exe: &str, args: &[&str]| {
+        let out = std::process::Command::new(exe)
+            .args(args)
+            .current_dir(&peer)
+            .env("PATH", &path)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{exe}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.stdout
+    };
+    let view = [
+        "-vts",
+        "-vp",
+        "-4.25514",
+        "3.89431",
+        "1.97742",
+        "-vd",
+        "-0.700687",
+        "-1.28443",
+        "-0.21925",
+        "-vh",
+        "140",
+        "-vv",
+        "140",
+    ];
+    let opts = [
+        "-dp", "512", "-ds", ".3", "-dt", ".1", "-dc", ".5", "-lr", "8", "-lw", "1e-4", "-u+",
+        "-st", ".02", "-ss", "32", "-ps", "1", "-pj", "0", "-pt", ".08", "-ms", "0.13", "-av",
+        "0.12", "0.12", "0.12", "-ab", "0", "-x", "32", "-y", "32",
+    ];
+    for (scene, dr, want) in PEER_RADIANCE {
+        let files = [
+            "basic.mat",
+            "gold.mat",
+            "diorama_walls.rad",
+            "rect_opening.rad",
+            "front_cap.rad",
+            sky_path.to_str().unwrap(),
+            &format!("{scene}.rad"),
+        ];
+        let oct = dir.path().join(format!("{scene}.oct"));
+        std::fs::write(&oct, run(env!("CARGO_BIN_EXE_oconv"), &files)).unwrap();
+        let mut args: Vec<&str> = view.to_vec();
+        args.extend_from_slice(&opts);
+        args.extend_from_slice(&["-dr", dr, oct.to_str().unwrap()]);
+        let pic_path = dir.path().join("p.hdr");
+        std::fs::write(&pic_path, run(env!("CARGO_BIN_EXE_rpict"), &args)).unwrap();
+        let pic = Picture::read(&pic_path).unwrap();
+        let (w, h) = (pic.width, pic.height);
+        assert_eq!((w, h), (32, 32));
+        let mut sums = [0.0; 5];
+        for y in 0..h {
+            for x in 0..w {
+                let [r, g, b] = pic.pixel(x, y).map(f64::from);
+                // RADIANCE's brightness (pvalue -b).
+                let b = 0.265_074_126 * r + 0.670_114_631 * g + 0.064_811_243 * b;
+                let q = 1 + usize::from(x >= w / 2) + 2 * usize::from(y >= h / 2);
+                sums[0] += b / (w * h) as f64;
+                sums[q] += b / (w * h / 4) as f64;
+            }
+        }
+        for (k, (got, want)) in sums.iter().zip(want).enumerate() {
+            close(*got, want, 5e-3, &format!("{scene} -dr {dr} region {k}"));
+        }
+    }
 }
