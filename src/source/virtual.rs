@@ -31,9 +31,9 @@
 //! meshes (RADIANCE ignores those too).
 
 use super::{LightSource, SourceShape};
+use crate::func::ray::RayVars;
 use crate::geom::polygon::Vertices;
 use crate::geom::{Polygon, Ray, Ring, Warnings};
-use crate::func::ray::RayVars;
 use crate::material::{EmitterKind, Material, Prism, Rgb};
 use crate::scene::{Modifier, ObjIndex, PrimType};
 use crate::world::{TableId, World};
@@ -361,8 +361,7 @@ pub fn project_sources(
                 for (mi, m) in mirrors.iter().enumerate() {
                     // A surface never relays its own images (a prism2's two directions are
                     // one surface).
-                    if last.is_some_and(|l| mirrors[l].prim == m.prim) || out.len() >= max_images
-                    {
+                    if last.is_some_and(|l| mirrors[l].prim == m.prim) || out.len() >= max_images {
                         continue;
                     }
                     if let Some(prev) = last {
