@@ -158,6 +158,35 @@ fn a_bulb_relayed_toward_its_own_direction() {
 }
 
 #[test]
+fn a_prism_sending_light_back_to_the_sources_side() {
+    // The pane sends light arriving from above back up along (0.5, 0, 1), coefficient 0.7,
+    // and shadow rays toward the relayed source (DxA DyA DzA): RADIANCE's projection then
+    // mirrors the image through the plane. A tilted sun and a bulb above the pane light
+    // downward-facing sensors above it; x = 2 lies on the bulb image's beam edge, so 1.95
+    // and 2.05 straddle it.
+    let scene = "void light sunmat 0 0 3 1000 1000 1000\nsunmat source sun 0 0 4 0.2 0 1 0.5\n\
+        void light bulbmat 0 0 3 50 50 50\nbulbmat sphere bulb 0 0 4 -0.3 0 3 0.05\n\
+        void prism1 refl 5 .7 if(DxA*DxA+DyA*DyA+DzA*DzA-.5,DxA,.5) \
+        if(DxA*DxA+DyA*DyA+DzA*DzA-.5,DyA,0) if(DxA*DxA+DyA*DyA+DzA*DzA-.5,DzA,1) .\n0\n0\n\
+        refl polygon window 0 0 12 -1 -1 2 1 -1 2 1 1 2 -1 1 2\n";
+    let pts = "-1 0 4 0 0 -1\n0 0 4 0 0 -1\n1 0 3.5 0 0 -1\n1.5 0 4 0 0 -1\n\
+               1.95 0 4 0 0 -1\n2.05 0 4 0 0 -1\n";
+    let e = trace(scene, &["-I", "-ab", "0"], pts);
+    // RADIANCE 6.0a on the same scene (the bulb's sampling differs: within 1e-3).
+    let radiance = [
+        2.752396e-1,
+        4.119039e-1,
+        1.141290e-1,
+        7.105760e-2,
+        4.859935e-2,
+        2.357303e-2,
+    ];
+    for (k, (got, want)) in e.iter().zip(radiance).enumerate() {
+        close(*got, want, 1e-3, &format!("point {k} against RADIANCE"));
+    }
+}
+
+#[test]
 fn mkpmap_refuses_prisms_as_radiance_cannot_trace_photons_through_them() {
     let scene = format!("{SUN}{FLOOR}{PRISM1}redir {PANE}");
     let (dir, _) = scene_octree(&scene);
