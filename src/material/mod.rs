@@ -62,6 +62,7 @@ mod light;
 mod mirror;
 mod mist;
 mod normal;
+mod prism;
 mod scatter;
 mod ward;
 mod wgmd;
@@ -81,6 +82,7 @@ pub use light::{Emitter, EmitterKind, Spot};
 pub use mirror::Mirror;
 pub use mist::{Mist, MAX_SCATTER_SOURCES};
 pub use normal::{fresnel_estimate, Normal, NormalKind, NormalShade};
+pub use prism::{Prism, PrismShade, Redirection};
 pub use scatter::{
     lobe_samples, roulette, AmbientLobe, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
     ShadeParams, SpawnKind, SpecularRay,
@@ -120,6 +122,9 @@ pub enum Material {
     BrdfFunc(BrdfFunc),
     /// WGMDfunc (renderer only).
     Wgmd(Wgmd),
+    /// prism1, prism2: light redirection (renderer only, as RADIANCE's photon map refuses
+    /// them).
+    Prism(Prism),
 }
 
 /// A hit prepared for the renderer, or what to do instead of shading.
@@ -144,6 +149,8 @@ pub enum Shade {
     Glass(GlassShade),
     BrdfFunc(BrdfShade),
     Wgmd(WgmdShade),
+    /// prism1/prism2: the redirected rays.
+    Prism(PrismShade),
 }
 
 /// What a shadow ray toward a light source does at a surface.
@@ -223,6 +230,7 @@ impl Material {
             | T::TransData
             | T::BrtdFunc => Material::BrdfFunc(BrdfFunc::parse(prim, search)?),
             T::WgmdFunc => Material::Wgmd(Wgmd::parse(prim, scene, search)?),
+            T::Prism1 | T::Prism2 => Material::Prism(Prism::parse(prim, search)?),
             kind => {
                 return Err(MaterialError::NotYetSupported {
                     prim: PrimLabel::of(prim),
@@ -277,6 +285,12 @@ impl Material {
                 m.shade(frame, params, &ray)
                     .map_or(Shade::PassThrough, Shade::BrdfFunc)
             }
+            Material::Prism(m) => Shade::Prism(m.shade(&crate::func::ray::RayVars {
+                dir: frame.dir,
+                normal: frame.normal,
+                rdot: frame.rod(),
+                ..Default::default()
+            })),
             Material::Wgmd(_) => self.shade_in(
                 frame,
                 params,
@@ -349,6 +363,7 @@ impl Material {
             Material::BrdfFunc(m) => m
                 .shade(frame, params, ray)
                 .map_or(Shade::PassThrough, Shade::BrdfFunc),
+            Material::Prism(m) => Shade::Prism(m.shade(ray)),
             _ => self.shade(frame, params),
         }
     }
@@ -402,6 +417,8 @@ impl Material {
                 },
                 &SameFrame(*frame),
             ),
+            // Only shadow rays toward its own virtual sources pass (render/relay.rs).
+            Material::Prism(_) => ShadowHit::Blocked,
         }
     }
 
@@ -434,7 +451,9 @@ impl Material {
                 outcome: PhotonOutcome::Transfer,
             },
             // Refused by mkpmap's material check (the photon map does not support them).
-            Material::BrdfFunc(_) | Material::Wgmd(_) => PhotonScatter::absorbed(),
+            Material::BrdfFunc(_) | Material::Wgmd(_) | Material::Prism(_) => {
+                PhotonScatter::absorbed()
+            }
         }
     }
 
@@ -465,7 +484,8 @@ impl Material {
             | Material::Antimatter(_)
             | Material::Mist(_)
             | Material::BrdfFunc(_)
-            | Material::Wgmd(_) => false,
+            | Material::Wgmd(_)
+            | Material::Prism(_) => false,
         }
     }
 
@@ -524,6 +544,7 @@ impl Shade {
             Shade::Glass(s) => s.rays(),
             Shade::BrdfFunc(s) => s.specular_rays(),
             Shade::Wgmd(s) => s.specular_rays(params, ray_weight, rng),
+            Shade::Prism(s) => s.specular_rays(),
             _ => Vec::new(),
         }
     }

@@ -782,8 +782,6 @@ fn argument_errors_name_the_primitive() {
         PrimType::Bsdf,
         PrimType::ABsdf,
         PrimType::Ashik2,
-        PrimType::Prism1,
-        PrimType::Prism2,
     ] {
         let e = parse(kind, &[], &[]).unwrap_err().to_string();
         assert!(

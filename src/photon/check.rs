@@ -19,8 +19,8 @@ pub enum CheckError {
     Volume,
     #[error("contribution photon maps (-apC) are not yet supported")]
     Contribution,
-    /// A programmable material (plasfunc .. BRTDfunc, WGMDfunc): the photon map manual's
-    /// section 2.1 (RADIANCE 6's mkpmap stops at a WGMDfunc surface).
+    /// A programmable material (plasfunc .. BRTDfunc, the photon map manual's section 2.1;
+    /// WGMDfunc, at which RADIANCE 6's mkpmap stops) or a light-redirecting prism1/prism2.
     #[error("{0}: this material type is currently not supported by the photon map")]
     Unsupported(String),
 }
@@ -38,6 +38,10 @@ pub fn materials(world: &World, requests: &[MapRequest]) -> Result<(), CheckErro
         }
         if let Material::Wgmd(w) = m {
             unsupported.get_or_insert_with(|| w.compiled.code.label.clone());
+        }
+        // prism1/prism2: RADIANCE's mkpmap stops at the first photon that meets one.
+        if let Material::Prism(p) = m {
+            unsupported.get_or_insert_with(|| p.compiled.code.label.clone());
         }
     });
     if let Some(label) = unsupported {

@@ -223,26 +223,37 @@ impl Tracer {
             return Rgb::BLACK;
         }
         let root = &self.world().sources[v.root];
+        // Past a prism the path's direction comes from functions: no pretest shortcut, and
+        // the last leg must find the source.
+        let redirected = v.redirected(&relays.mirrors);
         let mut trans = Rgb::WHITE;
         let mut from = *hit;
         for (k, leg) in legs.iter().enumerate() {
             match leg.mirror.and_then(|i| relays.mirrors.get(i)) {
                 Some(m) => {
                     let ray = from.spawn_ray(leg.dir);
-                    // Stop short of the relay: it is known to be there (unfold found it).
-                    let reach = leg.length
+                    // Stop short of the relay: it is known to be there (unfold found it),
+                    // measured from the spawned origin (a sensor's offset can be larger
+                    // than the margin).
+                    let to_relay = m
+                        .intersect(&ray, 2.0 * leg.length + 1.0)
+                        .unwrap_or(leg.length);
+                    let reach = to_relay
                         - crate::geom::ray::offset_distance(
                             ray.origin + leg.dir * leg.length,
                             m.radius,
                         ) * 4.0;
                     match self.leg_transmission(ray, reach.max(0.0), None, root) {
-                        Some(t) => trans *= t,
+                        Some(t) => trans *= t * leg.coef,
                         None => return Rgb::BLACK,
                     }
-                    if k == 0 && v.unobstructed {
+                    if k == 0 && v.unobstructed && !redirected {
                         return trans;
                     }
                     from = surface_point(leg.origin + leg.dir * leg.length, m.normal, m.radius);
+                }
+                None if redirected => {
+                    trans *= self.redirected_leg(&from, leg.dir, root);
                 }
                 None => {
                     let s = SourceSample {
@@ -267,6 +278,47 @@ impl Tracer {
         };
         self.leg_transmission(ray, reach, Some(src), src)
             .unwrap_or(Rgb::BLACK)
+    }
+
+    /// The last leg of a path through a prism: its direction must reach the source (a
+    /// distant one within its cone; a local one by hitting it).
+    fn redirected_leg(&self, from: &Hit, dir: DVec3, src: &LightSource) -> Rgb {
+        if let crate::source::SourceShape::Distant {
+            direction,
+            half_angle,
+            ..
+        } = &src.shape
+        {
+            if dir.dot(*direction) < half_angle.cos() {
+                return Rgb::BLACK;
+            }
+            let s = SourceSample {
+                dir,
+                dist: f64::INFINITY,
+                omega: 0.0,
+            };
+            return self.leg_to_source(from, &s, src);
+        }
+        // Local: find the source along the ray, then test the way there.
+        let world = self.world();
+        let mut ray = from.spawn_ray(dir);
+        let mut travelled = 0.0;
+        for _ in 0..MAX_LEG_PASSES {
+            let Some(h) = world.geometry.intersect(&ray, f64::INFINITY) else {
+                return Rgb::BLACK;
+            };
+            travelled += h.t;
+            if src.is_hit_by(&h) {
+                let s = SourceSample {
+                    dir,
+                    dist: travelled,
+                    omega: 0.0,
+                };
+                return self.leg_to_source(from, &s, src);
+            }
+            ray = h.spawn_ray(dir);
+        }
+        Rgb::BLACK
     }
 
     /// What passes along `ray` up to `reach` (or until `target` is hit): `None` if blocked.
@@ -510,5 +562,35 @@ mod tests {
         let two = one + RHO * RHO * e(7.0);
         close(down(&t1, p), one, 2e-3, "-dr 1");
         close(down(&t2, p), two, 2e-3, "-dr 2");
+    }
+
+    /// The sun overhead through a horizontal prism1 pane at z = 2 that sends light along
+    /// (0.5, 0, -1) with coefficient 0.6 (and rays going up straight up): the floor under
+    /// x in [0, 2] sees the virtual sun along (-0.5, 0, 1), so E = 0.6 E_sun cos, with
+    /// cos = 1/sqrt(1.25); the pane's own shadow (x in [-1, 1]) gets no real sun. RADIANCE
+    /// 6.0a's rtrace -I gives 0.03209816 and 0.09190956 at x = 0.5 and 1.5.
+    #[test]
+    fn sun_through_a_prism() {
+        let text = "void light sunmat 0 0 3 1000 1000 1000\nsunmat source sun 0 0 4 0 0 1 0.5\n\
+            void plastic floormat 0 0 5 .5 .5 .5 0 0\n\
+            floormat polygon floor 0 0 12 -5 -5 0 5 -5 0 5 5 0 -5 5 0\n\
+            void prism1 redir 5 .6 if(Dz,0,.5) 0 if(Dz,1,-1) .\n0\n0\n\
+            redir polygon window 0 0 12 -1 -1 2 1 -1 2 1 1 2 -1 1 2\n";
+        let scene = load_str(text, "test", &LoadOptions::default()).expect("parses");
+        let w = Arc::new(World::from_scene(scene).expect("builds"));
+        let t = tracer(w, 1);
+        assert_eq!(t.virtual_source_count(), 1);
+        let req = TraceRequest {
+            irradiance_at_hit: false,
+            sample_index: 0,
+        };
+        let e = |x: f64| t.irradiance(DVec3::new(x, 0.0, 1e-3), DVec3::Z, &req).r;
+        let sun = 1000.0 * 2.0 * PI * (1.0 - 0.25f64.to_radians().cos());
+        let virt = 0.6 * sun / 1.25f64.sqrt();
+        // Sampling the sun's disc and the image's: within 1e-4 relative of the closed form.
+        close(e(0.5), virt, 1e-4, "virtual only");
+        close(e(1.5), virt + sun, 1e-4, "virtual and real");
+        close(e(3.0), sun, 1e-4, "real only");
+        assert_eq!(e(-0.5), 0.0, "in the pane's shadow, outside its beam");
     }
 }

@@ -24,6 +24,7 @@ mod oconv;
 mod peer_renders;
 mod picture_tools;
 mod pmapbench;
+mod prism_material;
 mod rcalc;
 mod receivers;
 mod render_core;
