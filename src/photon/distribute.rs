@@ -504,48 +504,31 @@ fn distribute(
     while !pending.is_empty() {
         pass += 1;
         ctx.progress.pass.store(pass, Ordering::Relaxed);
-        let stored = store_pass(ctx, slots, &pending, &emit)?;
-        if ctx.cancelled() {
-            // Dropping the unfinished builds removes their temporary files.
-            drop(stored);
-            return Err(DistribError::Interrupted);
-        }
-        traced += pending.iter().map(|&s| emit[s as usize]).max().unwrap_or(0);
+        let planned = pending.iter().map(|&s| emit[s as usize]).max().unwrap_or(0);
+        let verdicts = store_pass(ctx, slots, &pending, &emit, pass);
         let mut still = Vec::new();
-        for (s, (count, builder)) in stored {
-            let r = slots[s as usize].expect("pending slots have requests");
-            let off = (count as f64 / r.target as f64 - 1.0).abs();
-            let miss = off > TARGET_TOLERANCE;
-            if off > REBUILD_TOLERANCE && pass <= MAX_FURTHER_PASSES && count > 0 {
-                // Discard this build (its temporary files go with it) and aim again.
-                drop(builder);
-                let e = emit[s as usize] as f64 * r.target as f64 / count as f64;
-                emit[s as usize] = (e.ceil() as u64).max(1);
-                still.push(s);
-                continue;
+        let mut failed = None;
+        for (s, v) in verdicts {
+            match v {
+                Ok(Verdict::Finished(o)) => outcomes.push(o),
+                Ok(Verdict::Retry { count }) => {
+                    let r = slots[s as usize].expect("pending slots have requests");
+                    let e = emit[s as usize] as f64 * r.target as f64 / count as f64;
+                    emit[s as usize] = (e.ceil() as u64).max(1);
+                    still.push(s);
+                }
+                Ok(Verdict::Dropped) => {}
+                Err(e) => failed = failed.or(Some(e)),
             }
-            if miss {
-                (ctx.log)(&format!(
-                    "warning - {} photon map: {} photons stored for a target of {} after {} passes",
-                    s.name(),
-                    count,
-                    r.target,
-                    pass
-                ));
-            }
-            finish(ctx, r, builder)?;
-            outcomes.push(MapOutcome {
-                kind: r.kind,
-                path: r.path.clone(),
-                // A precomputed map keeps -apP of its global photons (man page, -app).
-                target: r.precompute.as_ref().map_or(r.target, |p| {
-                    ((r.target as f64 * p.fraction.clamp(0.0, 1.0)).round() as u64).max(1)
-                }),
-                stored: count,
-                emitted: emit[s as usize],
-                passes: pass,
-            });
         }
+        if failed.is_some() || ctx.cancelled() {
+            // Maps written before the failure or the stop are taken back.
+            for o in &outcomes {
+                let _ = std::fs::remove_file(&o.path);
+            }
+            return Err(failed.unwrap_or(DistribError::Interrupted));
+        }
+        traced += planned;
         pending = still;
     }
     if ctx.cancelled() {
@@ -680,16 +663,33 @@ fn accepts(ctx: &Ctx<'_>, d: &Deposit) -> bool {
     true
 }
 
-/// A slot's stored count after a pass, and its unfinished build.
-type PassResult = (Slot, (u64, MapBuilder));
+/// What became of a slot's build at the end of its part of a pass.
+enum Verdict {
+    /// Written: the map is done.
+    Finished(MapOutcome),
+    /// Discarded: `count` photons missed the target; emit again, rescaled.
+    Retry { count: u64 },
+    /// Discarded unfinished (the run was stopped).
+    Dropped,
+}
 
-/// One storing pass over the pending slots: returns each slot's count and builder.
+/// A slot whose paths are all traced, with its count and unfinished build.
+type Ended = (Slot, u64, MapBuilder);
+
+/// One storing pass over the pending slots; returns what became of each.
+///
+/// Paths run in segments that end where some slot's emission ends (`emit`), so a map whose
+/// paths are all traced is settled (written, or discarded for a rebuild) on the pool while
+/// the next segment traces the maps that need more paths: a global map's sort and write
+/// overlap the caustic map's tracing.
 fn store_pass(
     ctx: &Ctx<'_>,
     slots: &[Option<&MapRequest>; SLOTS],
     pending: &[Slot],
     emit: &[u64; SLOTS],
-) -> Result<Vec<PassResult>, DistribError> {
+    pass: u32,
+) -> Vec<(Slot, Result<Verdict, DistribError>)> {
+    let mut verdicts = Vec::new();
     let mut builders: Vec<Option<MapBuilder>> = (0..SLOTS).map(|_| None).collect();
     for &s in pending {
         let r = slots[s as usize].expect("pending slots have requests");
@@ -698,8 +698,13 @@ fn store_pass(
         } else {
             r.kind
         };
-        let path = build_path(r);
-        builders[s as usize] = Some(MapBuilder::new(&path, kind, build_options(ctx, kind))?);
+        match MapBuilder::new(build_path(r), kind, build_options(ctx, kind)) {
+            Ok(b) => builders[s as usize] = Some(b),
+            Err(e) => verdicts.push((s, Err(e.into()))),
+        }
+    }
+    if !verdicts.is_empty() {
+        return verdicts;
     }
     let total = pending.iter().map(|&s| emit[s as usize]).max().unwrap_or(0);
     ctx.progress.planned.store(total, Ordering::Relaxed);
@@ -708,49 +713,133 @@ fn store_pass(
     for &s in pending {
         ctx.progress.stored[s as usize].store(0, Ordering::Relaxed);
     }
+    let mut ends: Vec<u64> = pending.iter().map(|&s| emit[s as usize]).collect();
+    ends.sort_unstable();
+    ends.dedup();
+    let mut counts = [0u64; SLOTS];
+    let mut ended: Vec<Ended> = Vec::new();
+    let mut from = 0;
+    for to in ends {
+        let (settled, traced) = rayon::join(
+            || settle_all(ctx, slots, std::mem::take(&mut ended), emit, pass),
+            || trace_segment(ctx, &builders, from, to, emit),
+        );
+        verdicts.extend(settled);
+        for (c, t) in counts.iter_mut().zip(traced) {
+            *c += t;
+        }
+        for &s in pending {
+            if emit[s as usize] == to {
+                if let Some(b) = builders[s as usize].take() {
+                    ended.push((s, counts[s as usize], b));
+                }
+            }
+        }
+        from = to;
+    }
+    verdicts.extend(settle_all(ctx, slots, ended, emit, pass));
+    verdicts
+}
+
+/// Traces paths `from..to` into the builders of the slots that want them.
+fn trace_segment(
+    ctx: &Ctx<'_>,
+    builders: &[Option<MapBuilder>],
+    from: u64,
+    to: u64,
+    emit: &[u64; SLOTS],
+) -> [u64; SLOTS] {
     let scale: [f64; SLOTS] = std::array::from_fn(|s| 1.0 / emit[s].max(1) as f64);
-    let chunks = total.div_ceil(CHUNK_PATHS);
-    let counts = Mutex::new([0u64; SLOTS]);
-    (0..chunks).into_par_iter().for_each(|c| {
-        let mut sinks: [Option<PhotonSink>; SLOTS] =
-            std::array::from_fn(|s| builders[s].as_ref().map(MapBuilder::sink));
-        let lo = c * CHUNK_PATHS;
-        let hi = (lo + CHUNK_PATHS).min(total);
-        let mut n = [0u64; SLOTS];
-        if ctx.cancelled() {
-            return;
-        }
-        for i in lo..hi {
-            let end = ctx.tracer.trace(i, &mut |d: Deposit| {
-                let s = d.slot as usize;
-                if i >= emit[s] || !accepts(ctx, &d) {
-                    return;
-                }
-                if let Some(sink) = sinks[s].as_mut() {
-                    sink.push(photon(&d, scale[s]));
-                    n[s] += 1;
-                }
-            });
-            note_end(ctx, end);
-        }
-        ctx.progress.emitted.fetch_add(hi - lo, Ordering::Relaxed);
-        for (stored, k) in ctx.progress.stored.iter().zip(n) {
-            stored.fetch_add(k, Ordering::Relaxed);
-        }
-        let mut all = counts.lock().unwrap_or_else(|e| e.into_inner());
-        for (a, k) in all.iter_mut().zip(n) {
-            *a += k;
-        }
-    });
-    let counts = counts.into_inner().unwrap_or_else(|e| e.into_inner());
-    Ok(pending
-        .iter()
-        .filter_map(|&s| {
-            builders[s as usize]
-                .take()
-                .map(|b| (s, (counts[s as usize], b)))
+    let chunks = (to - from).div_ceil(CHUNK_PATHS);
+    (0..chunks)
+        .into_par_iter()
+        .map(|c| {
+            let mut n = [0u64; SLOTS];
+            if ctx.cancelled() {
+                return n;
+            }
+            let mut sinks: [Option<PhotonSink>; SLOTS] =
+                std::array::from_fn(|s| builders[s].as_ref().map(MapBuilder::sink));
+            let lo = from + c * CHUNK_PATHS;
+            let hi = (lo + CHUNK_PATHS).min(to);
+            for i in lo..hi {
+                let end = ctx.tracer.trace(i, &mut |d: Deposit| {
+                    let s = d.slot as usize;
+                    if i >= emit[s] || !accepts(ctx, &d) {
+                        return;
+                    }
+                    if let Some(sink) = sinks[s].as_mut() {
+                        sink.push(photon(&d, scale[s]));
+                        n[s] += 1;
+                    }
+                });
+                note_end(ctx, end);
+            }
+            ctx.progress.emitted.fetch_add(hi - lo, Ordering::Relaxed);
+            for (stored, k) in ctx.progress.stored.iter().zip(n) {
+                stored.fetch_add(k, Ordering::Relaxed);
+            }
+            n
         })
-        .collect())
+        .reduce(|| [0; SLOTS], |a, b| std::array::from_fn(|s| a[s] + b[s]))
+}
+
+fn settle_all(
+    ctx: &Ctx<'_>,
+    slots: &[Option<&MapRequest>; SLOTS],
+    ended: Vec<Ended>,
+    emit: &[u64; SLOTS],
+    pass: u32,
+) -> Vec<(Slot, Result<Verdict, DistribError>)> {
+    ended
+        .into_iter()
+        .map(|(s, count, builder)| {
+            let r = slots[s as usize].expect("pending slots have requests");
+            (s, settle(ctx, r, s, count, emit[s as usize], builder, pass))
+        })
+        .collect()
+}
+
+/// Writes a slot's map, or discards it for a rebuild when its count is off its target.
+fn settle(
+    ctx: &Ctx<'_>,
+    r: &MapRequest,
+    s: Slot,
+    count: u64,
+    emitted: u64,
+    builder: MapBuilder,
+    pass: u32,
+) -> Result<Verdict, DistribError> {
+    if ctx.cancelled() {
+        // Dropping the unfinished build removes its temporary files.
+        return Ok(Verdict::Dropped);
+    }
+    let off = (count as f64 / r.target as f64 - 1.0).abs();
+    if off > REBUILD_TOLERANCE && pass <= MAX_FURTHER_PASSES && count > 0 {
+        // Discard this build (its temporary files go with it) and aim again.
+        return Ok(Verdict::Retry { count });
+    }
+    if off > TARGET_TOLERANCE {
+        (ctx.log)(&format!(
+            "warning - {} photon map: {} photons stored for a target of {} after {} passes",
+            s.name(),
+            count,
+            r.target,
+            pass
+        ));
+    }
+    finish(ctx, r, builder)?;
+    Ok(Verdict::Finished(MapOutcome {
+        kind: r.kind,
+        path: r.path.clone(),
+        // A precomputed map keeps -apP of its global photons (man page, -app).
+        target: r.precompute.as_ref().map_or(r.target, |p| {
+            ((r.target as f64 * p.fraction.clamp(0.0, 1.0)).round() as u64).max(1)
+        }),
+        stored: count,
+        emitted,
+        passes: pass,
+    }))
 }
 
 fn photon(d: &Deposit, scale: f64) -> Photon {

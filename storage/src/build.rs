@@ -8,11 +8,16 @@
 //! 2. A writer gathers chunks into a run of about half the memory budget. When the caller
 //!    gave a bounding-box hint (the scene's extent, known to mkpmap), the run is sorted by
 //!    63-bit Morton key in that box and spilled sorted; otherwise it is spilled unsorted.
+//!    A writer's last run is not spilled: it stays in memory (where it already is) and is
+//!    sorted at the end by all the build's threads, so a map that fits in one run never
+//!    touches the disk before its blocks are written.
 //! 3. At [`MapBuilder::finish`] the real box is known. The key box is the hint if every
 //!    photon fell inside it, else the tight box; runs keyed in another box (or unsorted)
 //!    are re-sorted one at a time (memory: one run). Sorting uses the full order of
 //!    [`crate::spill::SpillRec::full_cmp`], so the file does not depend on push order.
-//! 4. A k-way merge of the runs streams photons in final order into blocks of
+//!    The in-memory runs are keyed and sorted in parallel on the caller's rayon pool.
+//! 4. A k-way merge of the runs (on disk and in memory) streams photons in final order into
+//!    blocks of
 //!    `block_photons`, compressed in parallel batches and written to a spill file; the
 //!    index and tree are built from the block bounds (memory: ~200 bytes per block).
 //! 5. The final file is assembled beside the destination and renamed into place. The spill
@@ -91,7 +96,7 @@ pub struct MapSummary {
     pub header: MapHeader,
     /// Photons dropped because their position was not finite.
     pub rejected: u64,
-    /// Sorted runs spilled to disk.
+    /// Sorted runs merged: spilled to disk, and the writers' last runs kept in memory.
     pub runs: usize,
     /// Whether runs had to be re-sorted at the end (no hint, or photons outside it).
     pub resorted: bool,
@@ -165,6 +170,8 @@ impl Drop for PhotonSink {
 
 struct WriterOut {
     runs: Vec<Run>,
+    /// The last run, never spilled: unsorted.
+    tail: Vec<SpillRec>,
     count: u64,
     min: [f64; 3],
     max: [f64; 3],
@@ -290,12 +297,16 @@ impl MapBuilder {
         let rejected = shared.rejected.load(Ordering::Relaxed);
         drop(shared); // closes the channel: writers spill their last run and return
         let mut runs = Vec::new();
+        let mut tails: Vec<Vec<SpillRec>> = Vec::new();
         let (mut count, mut min, mut max) = (0u64, [f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         let mut first_err = None;
         for w in std::mem::take(&mut self.writers) {
             match w.join() {
                 Ok(Ok(out)) => {
                     runs.extend(out.runs);
+                    if !out.tail.is_empty() {
+                        tails.push(out.tail);
+                    }
                     count += out.count;
                     for a in 0..3 {
                         min[a] = min[a].min(out.min[a]);
@@ -332,12 +343,22 @@ impl MapBuilder {
             }
         }
         drop(buf);
-        let header = self.merge_and_write(&runs, key_box, count, min, max)?;
+        if !tails.is_empty()
+            && self.opts.bounds_hint.map(|(lo, hi)| KeyBox::new(lo, hi)) != Some(key_box)
+        {
+            // Without a usable hint the writers could not have sorted these either.
+            resorted = true;
+        }
+        for tail in &mut tails {
+            par_key_and_sort(tail, &key_box);
+        }
+        let merged = runs.len() + tails.len();
+        let header = self.merge_and_write(&runs, tails, key_box, count, min, max)?;
         Ok(MapSummary {
             path: self.path.clone(),
             header,
             rejected,
-            runs: runs.len(),
+            runs: merged,
             resorted,
         })
     }
@@ -345,6 +366,7 @@ impl MapBuilder {
     fn merge_and_write(
         &self,
         runs: &[Run],
+        tails: Vec<Vec<SpillRec>>,
         key_box: KeyBox,
         count: u64,
         min: [f64; 3],
@@ -360,14 +382,9 @@ impl MapBuilder {
         let read_buf = (self.opts.memory_budget / 4 / runs.len().max(1)).clamp(16 << 10, 4 << 20);
         let mut readers = runs
             .iter()
-            .map(|r| RunReader::open(r, key_box, read_buf))
+            .map(|r| RunReader::open(r, key_box, read_buf).map(Source::Disk))
             .collect::<Result<Vec<_>>>()?;
-        let mut heap = std::collections::BinaryHeap::with_capacity(readers.len());
-        for (i, r) in readers.iter_mut().enumerate() {
-            if let Some(rec) = r.next_rec()? {
-                heap.push(Head { rec, run: i });
-            }
-        }
+        readers.extend(tails.into_iter().map(|t| Source::Memory(t.into_iter())));
         let centre = [0, 1, 2].map(|a| 0.5 * (min[a] + max[a]));
         let mut out = BlockSink {
             opts: &self.opts,
@@ -382,10 +399,23 @@ impl MapBuilder {
             sum_d: [0.0; 3],
             sum_d2: 0.0,
         };
-        while let Some(Head { rec, run }) = heap.pop() {
-            out.push(rec)?;
-            if let Some(next) = readers[run].next_rec()? {
-                heap.push(Head { rec: next, run });
+        if let [only] = &mut readers[..] {
+            // One run: already in final order.
+            while let Some(rec) = only.next_rec()? {
+                out.push(rec)?;
+            }
+        } else {
+            let mut heap = std::collections::BinaryHeap::with_capacity(readers.len());
+            for (i, r) in readers.iter_mut().enumerate() {
+                if let Some(rec) = r.next_rec()? {
+                    heap.push(Head { rec, run: i });
+                }
+            }
+            while let Some(Head { rec, run }) = heap.pop() {
+                out.push(rec)?;
+                if let Some(next) = readers[run].next_rec()? {
+                    heap.push(Head { rec: next, run });
+                }
             }
         }
         out.finish_blocks()?;
@@ -418,6 +448,29 @@ impl MapBuilder {
             .len();
         Ok(MapHeader { file_len, ..header })
     }
+}
+
+/// Where the merge reads a sorted run from.
+enum Source {
+    Disk(RunReader),
+    Memory(std::vec::IntoIter<SpillRec>),
+}
+
+impl Source {
+    fn next_rec(&mut self) -> Result<Option<SpillRec>> {
+        match self {
+            Source::Disk(r) => r.next_rec(),
+            Source::Memory(it) => Ok(it.next()),
+        }
+    }
+}
+
+/// [`key_and_sort`] on the current rayon pool (the same order: a total one).
+fn par_key_and_sort(recs: &mut [SpillRec], key_box: &KeyBox) {
+    recs.par_iter_mut()
+        .with_min_len(4096)
+        .for_each(|r| r.key = key_box.key(r.pos));
+    recs.par_sort_unstable_by(SpillRec::full_cmp);
 }
 
 /// The smallest record of a run, ordered for a min-heap.
@@ -546,6 +599,7 @@ fn writer_loop(
 ) -> Result<WriterOut> {
     let mut out = WriterOut {
         runs: Vec::new(),
+        tail: Vec::new(),
         count: 0,
         min: [f64::INFINITY; 3],
         max: [f64::NEG_INFINITY; 3],
@@ -573,8 +627,7 @@ fn writer_loop(
             spill(&mut buf, &mut out)?;
         }
     }
-    if !buf.is_empty() {
-        spill(&mut buf, &mut out)?;
-    }
+    // The last run stays in memory: finish sorts it with every thread of the build.
+    out.tail = buf;
     Ok(out)
 }
