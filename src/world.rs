@@ -71,8 +71,8 @@ pub struct MaterialEntry<'a> {
 #[derive(Debug, Default)]
 struct MaterialTable {
     scene: Arc<Scene>,
-    compiled: HashMap<ObjIndex, Material>,
-    resolved: HashMap<ObjIndex, Option<ObjIndex>>,
+    compiled: IndexMap<Material>,
+    resolved: IndexMap<Option<ObjIndex>>,
 }
 
 impl MaterialTable {
@@ -666,4 +666,29 @@ pub fn shading_frame(hit: &Hit, dir: DVec3) -> ShadingFrame {
 pub fn is_clipped(hit: &Hit, clip: &ClipSet) -> bool {
     !clip.0.is_empty()
         && matches!(hit.material, MaterialRef::Scene { scene: 0, index } if clip.contains(index))
+}
+
+/// A map keyed by primitive index, hashed by one multiplication: every photon and ray hit
+/// looks its material up twice, and SipHash (which guards against chosen keys, not a
+/// concern for indices) cost about 5 % of mkpmap's time.
+type IndexMap<V> = HashMap<ObjIndex, V, std::hash::BuildHasherDefault<IndexHasher>>;
+
+#[derive(Default)]
+struct IndexHasher(u64);
+
+impl std::hash::Hasher for IndexHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write_u32(&mut self, i: u32) {
+        // Fibonacci hashing: odd multiplier, good high bits for the table's tags.
+        self.0 = (self.0 ^ i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        }
+    }
 }

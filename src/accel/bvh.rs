@@ -27,6 +27,9 @@ const STACK: usize = 3 * 72 + 4;
 /// The stack of trees no deeper than (SMALL_STACK - WIDTH) / (WIDTH - 1) 4-wide levels (all but
 /// degenerate ones): clearing the full-size stack for every ray costs more than a whole box test.
 const SMALL_STACK: usize = 64;
+/// The stack of trees of up to four 4-wide levels (a room, a few objects): the 64-entry
+/// stack's clearing was 1.5 % of a photon path there.
+const TINY_STACK: usize = 16;
 
 /// One flattened node: the boxes of up to four children side by side, and what each child is.
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -206,7 +209,9 @@ impl Bvh {
         t_max: &mut f64,
         leaf: impl FnMut(std::ops::Range<usize>, &mut f64) -> bool,
     ) {
-        if self.depth * (WIDTH - 1) + WIDTH <= SMALL_STACK {
+        if self.depth * (WIDTH - 1) + WIDTH <= TINY_STACK {
+            self.traverse_with::<TINY_STACK>(ray, t_max, leaf)
+        } else if self.depth * (WIDTH - 1) + WIDTH <= SMALL_STACK {
             self.traverse_with::<SMALL_STACK>(ray, t_max, leaf)
         } else {
             self.traverse_with::<STACK>(ray, t_max, leaf)

@@ -51,6 +51,9 @@ pub struct Polygon {
     /// The axis dropped for the 2D inside test.
     axis: usize,
     extent: f64,
+    /// The vertices' bounds: a plane hit outside them (most misses) skips the edge loops.
+    lo: DVec3,
+    hi: DVec3,
 }
 
 /// Relative non-planarity above which RADIANCE warns (it uses an absolute 1e-4; relative to
@@ -121,6 +124,8 @@ impl Polygon {
             offset,
             axis,
             extent,
+            lo: bounds.min,
+            hi: bounds.max,
         })
     }
 
@@ -151,6 +156,12 @@ impl Polygon {
     /// point, far below any visible feature) closes such seams.
     fn on_boundary(&self, p: DVec3) -> bool {
         let tol = EDGE_TOLERANCE * self.extent.max(p.abs().max_element());
+        // Every edge lies in the vertex box: a point farther than the tolerance from it (by
+        // a factor of 2, far beyond the rounding of the distances below) is on none.
+        let margin = DVec3::splat(2.0 * tol);
+        if p.cmplt(self.lo - margin).any() || p.cmpgt(self.hi + margin).any() {
+            return false;
+        }
         let tol2 = tol * tol;
         let mut prev = self.vertices[self.vertices.len() - 1];
         for &cur in self.vertices.iter() {
@@ -173,13 +184,26 @@ impl Polygon {
     /// on the test line counts on one side only), so polygons sharing an edge in the same
     /// projection never both miss a point on it.
     pub fn contains(&self, p: DVec3) -> bool {
-        let xi = (self.axis + 1) % 3;
-        let yi = (self.axis + 2) % 3;
-        let (x, y) = (p[xi], p[yi]);
+        // The projection drops `axis`: x is axis + 1, y is axis + 2 (mod 3). One loop per
+        // projection, so the coordinates are read by field rather than by a runtime index.
+        match self.axis {
+            0 => self.crossings(p, |v| (v.y, v.z)),
+            1 => self.crossings(p, |v| (v.z, v.x)),
+            _ => self.crossings(p, |v| (v.x, v.y)),
+        }
+    }
+
+    #[inline(always)]
+    fn crossings(&self, p: DVec3, project: impl Fn(DVec3) -> (f64, f64)) -> bool {
+        let (x, y) = project(p);
+        // Above or below every vertex no edge straddles y (the same comparisons as below).
+        if y > project(self.hi).1 || y < project(self.lo).1 {
+            return false;
+        }
         let mut inside = false;
-        let mut prev = self.vertices[self.vertices.len() - 1];
+        let (mut x0, mut y0) = project(self.vertices[self.vertices.len() - 1]);
         for &cur in self.vertices.iter() {
-            let (x0, y0, x1, y1) = (prev[xi], prev[yi], cur[xi], cur[yi]);
+            let (x1, y1) = project(cur);
             if (y0 > y) != (y1 > y) {
                 // x of the edge at height y, compared without dividing.
                 let lhs = (x1 - x0) * (y - y0);
@@ -189,7 +213,7 @@ impl Polygon {
                     inside = !inside;
                 }
             }
-            prev = cur;
+            (x0, y0) = (x1, y1);
         }
         inside
     }
