@@ -145,8 +145,7 @@ pub fn encode_block(
     group: usize,
     compression: Compression,
 ) -> Result<EncodedBlock> {
-    let mut recs = recs.to_vec();
-    kd_order(&mut recs, group);
+    let recs = kd_ordered(recs, group);
     let recs = &recs[..];
     let mut min = [f64::INFINITY; 3];
     let mut max = [f64::NEG_INFINITY; 3];
@@ -364,33 +363,44 @@ fn emit_tree(leaves: &[([u32; 3], [u32; 3])], out: &mut Vec<u8>) -> ([u32; 3], [
     (lo, hi)
 }
 
-/// Reorders a block's photons so that each run of `group` is a leaf of a median-split
+/// A block's photons reordered so that each run of `group` is a leaf of a median-split
 /// kd-tree (widest axis first): compact, barely overlapping group boxes, where consecutive
 /// photons of a Morton range can jump across a cell boundary. Deterministic: ties are broken
-/// by the full photon order.
-fn kd_order(recs: &mut [SpillRec], group: usize) {
-    if recs.len() <= group {
+/// by the full photon order, so each leaf holds the same photons whatever the selection
+/// algorithm (their order inside a group is set later, canonically).
+fn kd_ordered(recs: &[SpillRec], group: usize) -> Vec<SpillRec> {
+    // Selection moves 16-byte (coordinate, index) pairs, not 48-byte records.
+    let mut keys: Vec<(f64, u32)> = (0..recs.len() as u32).map(|i| (0.0, i)).collect();
+    kd_order(recs, &mut keys, group);
+    keys.iter().map(|&(_, i)| recs[i as usize]).collect()
+}
+
+fn kd_order(recs: &[SpillRec], keys: &mut [(f64, u32)], group: usize) {
+    if keys.len() <= group {
         return;
     }
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for r in recs.iter() {
+    for &(_, i) in keys.iter() {
+        let p = recs[i as usize].pos;
         for a in 0..3 {
-            lo[a] = lo[a].min(r.pos[a]);
-            hi[a] = hi[a].max(r.pos[a]);
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
         }
     }
     let axis = (0..3)
         .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])).then(b.cmp(&a)))
         .unwrap_or(0);
-    let mid = left_groups(recs.len().div_ceil(group)) * group;
-    recs.select_nth_unstable_by(mid, |x, y| {
-        x.pos[axis]
-            .total_cmp(&y.pos[axis])
-            .then_with(|| x.full_cmp(y))
+    for k in keys.iter_mut() {
+        k.0 = recs[k.1 as usize].pos[axis];
+    }
+    let mid = left_groups(keys.len().div_ceil(group)) * group;
+    keys.select_nth_unstable_by(mid, |x, y| {
+        x.0.total_cmp(&y.0)
+            .then_with(|| recs[x.1 as usize].full_cmp(&recs[y.1 as usize]))
     });
-    let (left, right) = recs.split_at_mut(mid);
-    kd_order(left, group);
-    kd_order(right, group);
+    let (left, right) = keys.split_at_mut(mid);
+    kd_order(recs, left, group);
+    kd_order(recs, right, group);
 }
 
 /// The view of a block payload.
