@@ -20,6 +20,8 @@ use std::f64::consts::PI;
 /// Most partitions per dimension (RADIANCE caps the partitions of one source similarly).
 pub const MAX_DIVISIONS: usize = 8;
 
+// One per light source: the polygon variant's size (its vertex box included) costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum SourceShape {
     Polygon {
