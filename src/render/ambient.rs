@@ -29,7 +29,10 @@
 //!
 //! Ambient super-sampling (`-as`) is in `supersample.rs`.
 
-use super::irrcache::{estimate, Hemisphere, IrradianceCache, Record, AVERAGE_REFLECTANCE};
+use super::irrcache::{
+    estimate, principal_radii, Hemisphere, IrradianceCache, Record, SampleMesh,
+    AVERAGE_REFLECTANCE,
+};
 use super::supersample::Strata;
 use super::trace::{RayState, Tracer};
 use super::tracer::RayTracer;
@@ -86,8 +89,7 @@ impl Tracer {
                 .sampled_ambient(hit, lobe, st, rng)
                 .unwrap_or_else(|| self.ambient_fallback());
         };
-        let jitter: f64 = rng.gen();
-        if let Some(v) = cache.lookup(hit.point, lobe.normal, st.ambient_depth, st.weight, jitter) {
+        if let Some(v) = cache.lookup(hit.point, lobe.normal, st.ambient_depth, st.weight) {
             return v;
         }
         self.new_record(cache, hit, lobe, st, rng)
@@ -123,32 +125,49 @@ impl Tracer {
             .max(MIN_CACHED_THETA_STRATA);
         let np = ((PI * nt as f64 + 0.5) as usize).max(1);
         let child_weight = st.weight * AVERAGE_REFLECTANCE;
-        let (mut strata, distances) =
-            self.hemisphere_pass(hit, lobe, st, nt, np, child_weight, rng)?;
+        let mut pass = self.hemisphere_pass(hit, lobe, st, nt, np, child_weight, rng)?;
         let extra = (a.super_samples.max(0) as f64 * record_weight + rng.gen::<f64>()) as usize;
-        self.ambient_super_sample(hit, lobe, st, &mut strata, extra, rng);
+        self.ambient_super_sample(hit, lobe, st, &mut pass.strata, extra, rng);
         let e = estimate(&Hemisphere {
             normal: lobe.normal,
             nt,
             np,
-            values: &strata.values,
-            distances: &distances,
+            values: &pass.strata.values,
+            distances: &pass.distances,
         });
-        let (radius, pos_gradient) =
-            cache
-                .settings()
-                .radius(e.harmonic_distance, e.pos_gradient, record_weight);
-        if radius > FTINY && e.mean.to_array().iter().all(|v| v.is_finite()) {
-            cache.insert(Record {
-                position: hit.point,
+        // As RADIANCE, only a complete hemisphere makes a record (its mesh needs every
+        // hit point).
+        if pass.complete && e.mean.to_array().iter().all(|v| v.is_finite()) {
+            let settings = cache.settings();
+            let far = 10.0 * settings.size + 1000.0;
+            let points: Vec<_> = (pass.directions.iter().zip(&pass.distances))
+                .map(|(d, &t)| hit.point + *d * t.min(far))
+                .collect();
+            let brightness: Vec<f64> = pass.strata.values.iter().map(|v| v.bright()).collect();
+            let principal = principal_radii(&SampleMesh {
+                origin: hit.point,
                 normal: lobe.normal,
-                value: e.mean,
-                radius,
-                pos_gradient,
-                dir_gradient: e.dir_gradient,
-                level: st.ambient_depth,
-                weight: record_weight,
+                nt,
+                np,
+                points: &points,
+                brightness: &brightness,
+                distances: &pass.distances,
             });
+            let (radii, u, pos_gradient) =
+                settings.radii(principal, lobe.normal, e.pos_gradient, record_weight);
+            if radii[0] > FTINY && radii.iter().all(|r| r.is_finite()) {
+                cache.insert(Record {
+                    position: hit.point,
+                    normal: lobe.normal,
+                    value: e.mean,
+                    radii,
+                    u,
+                    pos_gradient,
+                    dir_gradient: e.dir_gradient,
+                    level: st.ambient_depth,
+                    weight: record_weight,
+                });
+            }
         }
         Some(e.mean)
     }
@@ -175,7 +194,9 @@ impl Tracer {
         let np = ((PI * nt as f64 + 0.5) as usize).max(1);
         // Each sample ray carries its share of the lobe's coefficient.
         let child_weight = st.weight * coef / (nt * np) as f64;
-        let (mut strata, _) = self.hemisphere_pass(hit, lobe, st, nt, np, child_weight, rng)?;
+        let mut strata = self
+            .hemisphere_pass(hit, lobe, st, nt, np, child_weight, rng)?
+            .strata;
         let mut sum = strata.values.iter().fold(Rgb::BLACK, |s, v| s + *v);
         // -as: extra samples where the divisions differ most (supersample.rs), scaled by
         // the ray's weight as the divisions are.
@@ -187,9 +208,9 @@ impl Tracer {
     }
 
     /// One stratified pass over `nt` x `np` divisions, each sample ray of weight
-    /// `child_weight`: the divisions' values and the distances their rays travelled
-    /// (infinite where cut or escaping); `None` when every sample was cut (RADIANCE then
-    /// falls back on `-av`).
+    /// `child_weight`: the divisions' values, directions and the distances their rays
+    /// travelled (infinite where cut or escaping); `None` when every sample was cut
+    /// (RADIANCE then falls back on `-av`).
     #[allow(clippy::too_many_arguments)]
     fn hemisphere_pass(
         &self,
@@ -200,7 +221,7 @@ impl Tracer {
         np: usize,
         child_weight: f64,
         rng: &mut SampleRng,
-    ) -> Option<(Strata, Vec<f64>)> {
+    ) -> Option<HemispherePass> {
         let mut taken = 0usize;
         let mut strata = Strata {
             nt,
@@ -209,6 +230,7 @@ impl Tracer {
             child_weight,
         };
         let mut distances = vec![f64::INFINITY; nt * np];
+        let mut directions = vec![lobe.normal; nt * np];
         for i in 0..nt {
             for j in 0..np {
                 let Some(scale) = self.admit(st.level + 1, child_weight, rng) else {
@@ -230,11 +252,26 @@ impl Tracer {
                 let (v, length) = self.radiance(hit.spawn_ray(dir), &child, rng);
                 strata.values[i * np + j] = v * scale;
                 distances[i * np + j] = length;
+                directions[i * np + j] = dir;
                 taken += 1;
             }
         }
-        (taken > 0).then_some((strata, distances))
+        (taken > 0).then_some(HemispherePass {
+            strata,
+            distances,
+            directions,
+            complete: taken == nt * np,
+        })
     }
+}
+
+/// What one stratified pass over a hemisphere found.
+struct HemispherePass {
+    strata: Strata,
+    distances: Vec<f64>,
+    directions: Vec<glam::DVec3>,
+    /// Every division was sampled (none cut by the weight limit).
+    complete: bool,
 }
 
 /// Fewest theta strata of a cached value (RADIANCE takes at least 7 x 7 divisions when

@@ -6,11 +6,11 @@
 //! | bytes | content |
 //! |-------|---------|
 //! | 8     | magic `RPIRRCAC` |
-//! | 4     | format version (`1`) |
+//! | 4     | format version (`2`; version 1 held the classic one-radius records) |
 //! | 4     | header length `h` |
 //! | h     | header text (UTF-8; the options the records were made with, informative) |
 //! | 8     | record count `n` |
-//! | 140 n | records: position, normal, value (RGB), radius, translational and rotational gradient, weight (17 `f64`), level (`i32`) |
+//! | 172 n | records: position, normal, value (RGB), radii (2), `u` direction, translational and rotational gradient, weight (21 `f64`), level (`i32`) |
 //! | 8     | FNV-1a 64 checksum of every byte before it |
 //!
 //! Files are written beside their destination and renamed into place.
@@ -21,8 +21,9 @@ use glam::DVec3;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"RPIRRCAC";
-const VERSION: u32 = 1;
-const RECORD_BYTES: usize = 17 * 8 + 4;
+const VERSION: u32 = 2;
+const REALS: usize = 21;
+const RECORD_BYTES: usize = REALS * 8 + 4;
 /// Longest header text accepted (a guard against reading a wrong file as a header).
 const MAX_HEADER: usize = 1 << 20;
 
@@ -39,6 +40,11 @@ pub enum CacheFileError {
     NotACache { path: PathBuf },
     #[error("ambient file {path}: format version {found} (this program reads version {VERSION})")]
     Version { path: PathBuf, found: u32 },
+    #[error(
+        "ambient file {path}: written by an older version of this program (format {found}, \
+         one-radius records; this program reads version {VERSION}): delete it to start afresh"
+    )]
+    OlderVersion { path: PathBuf, found: u32 },
     #[error("ambient file {path}: truncated ({found} bytes, expected {expected})")]
     Truncated {
         path: PathBuf,
@@ -81,7 +87,11 @@ pub fn encode(header: &str, records: &[Record]) -> Vec<u8> {
             v[0],
             v[1],
             v[2],
-            r.radius,
+            r.radii[0],
+            r.radii[1],
+            r.u.x,
+            r.u.y,
+            r.u.z,
             r.pos_gradient.x,
             r.pos_gradient.y,
             r.pos_gradient.z,
@@ -124,6 +134,12 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Record>, CacheFileError> 
         })
     };
     let version = u32_at(8).ok_or_else(|| truncated(16))?;
+    if version < VERSION {
+        return Err(CacheFileError::OlderVersion {
+            path: p(),
+            found: version,
+        });
+    }
     if version != VERSION {
         return Err(CacheFileError::Version {
             path: p(),
@@ -152,21 +168,21 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Record>, CacheFileError> 
     let mut records = Vec::with_capacity(count);
     for index in 0..count {
         let o = body + index * RECORD_BYTES;
-        let x: Vec<f64> = (0..17).map(|k| f64_at(o + 8 * k)).collect();
-        let level = u32_at(o + 136).unwrap_or(0) as i32;
-        let weight = x[16];
+        let x: Vec<f64> = (0..REALS).map(|k| f64_at(o + 8 * k)).collect();
+        let level = u32_at(o + REALS * 8).unwrap_or(0) as i32;
         let r = Record {
             position: DVec3::new(x[0], x[1], x[2]),
             normal: DVec3::new(x[3], x[4], x[5]),
             value: Rgb::new(x[6], x[7], x[8]),
-            radius: x[9],
-            pos_gradient: DVec3::new(x[10], x[11], x[12]),
-            dir_gradient: DVec3::new(x[13], x[14], x[15]),
+            radii: [x[9], x[10]],
+            u: DVec3::new(x[11], x[12], x[13]),
+            pos_gradient: DVec3::new(x[14], x[15], x[16]),
+            dir_gradient: DVec3::new(x[17], x[18], x[19]),
             level,
-            weight,
+            weight: x[20],
         };
         let finite = x.iter().all(|v| v.is_finite());
-        if !finite || r.radius <= 0.0 || level < 0 {
+        if !finite || r.radii[0] <= 0.0 || r.radii[1] <= 0.0 || level < 0 {
             return Err(CacheFileError::BadRecord { path: p(), index });
         }
         records.push(r);

@@ -1,10 +1,12 @@
 //! The irradiance cache (RADIANCE's `-aa -ar -af -aw`): ambient values computed by
 //! hemisphere sampling are kept as [`Record`]s (value, validity radius, gradients) and
-//! interpolated at nearby points, following Ward's method as RADIANCE implements it
-//! (`ambient.c`, `ambcomp.c`): records weighed by `1 / (d/R + sqrt(1 - n.ni))` and accepted
-//! below `-aa`, extrapolated by their translational and rotational gradients, radii
-//! clamped between the `-ar` minimum (`cube / ar`) and maximum (`64` times that, at most a
-//! fifth of the cube).
+//! interpolated at nearby points, as RADIANCE 5+ does it (`ambient.c`, `ambcomp.c`):
+//! each record has two radii and their directions from the Hessian of its hemisphere
+//! (`hessian`), is valid inside the ellipse of those radii times `-aa` and within an
+//! angle of its normal, weighs by hat functions of both, and is extrapolated by its
+//! translational and rotational gradients; radii are clamped between the `-ar` minimum
+//! (`cube / ar`) and maximum (`64` times that, at most a fifth of the cube), the larger at
+//! most twice the smaller.
 //!
 //! * [`IrradianceCache`]: the global records behind a lock, with the `-aw` running
 //!   average; `lookup` and `insert` are what the ambient calculation calls.
@@ -14,17 +16,19 @@
 //!   wave the units' records are merged in unit order. Outside a unit (a single caller)
 //!   records go straight to the global cache.
 //! * `record`: a record's weight and extrapolation; `store`: records in an octree;
-//!   `gradient`: a hemisphere of samples to value, radius and gradients; `file`: the
-//!   `-af` file format.
+//!   `gradient`: a hemisphere of samples to value and gradients; `hessian`: its hit
+//!   points to the two radii; `file`: the `-af` file format.
 
 mod file;
 mod gradient;
+mod hessian;
 mod record;
 mod store;
 mod wave;
 
 pub use file::CacheFileError;
 pub(crate) use gradient::{estimate, Hemisphere};
+pub use hessian::{principal_radii, HessianRadii, SampleMesh};
 pub use record::{Query, Record};
 pub use wave::run_units;
 
@@ -90,30 +94,53 @@ impl CacheSettings {
         }
     }
 
-    /// A record's radius from its hemisphere's harmonic mean distance and relative
-    /// translational gradient, for a record of `weight` (RADIANCE's rules): a steep
-    /// gradient shrinks the radius, the radius is at least the minimum (where the
-    /// gradient is then capped), and lighter records reach further, up to the maximum.
-    /// Returns (radius, gradient).
-    pub fn radius(&self, harmonic: f64, gradient: DVec3, weight: f64) -> (f64, DVec3) {
-        let mut radius = if harmonic.is_finite() {
-            harmonic
-        } else {
-            self.max_radius
+    /// A record's radii, `u` direction and (capped) translational gradient for a record
+    /// of `weight`, from its hemisphere's principal radii (`None`: flat, the largest
+    /// radius) and gradient (RADIANCE's rules): a radius shrinks to `1/|g|` where the
+    /// gradient along it is steep, the smaller radius is at least the minimum, lighter
+    /// records reach further (`1/sqrt(weight)`), the larger radius is at most twice the
+    /// smaller and both at most the maximum; the gradient is then capped so that it
+    /// changes the value by at most 100 % across the ellipse.
+    pub fn radii(
+        &self,
+        principal: Option<HessianRadii>,
+        normal: DVec3,
+        gradient: DVec3,
+        weight: f64,
+    ) -> ([f64; 2], DVec3, DVec3) {
+        let (mut r, u) = match principal {
+            Some(p) if p.radii.iter().all(|x| x.is_finite()) => (p.radii, p.u),
+            _ => (
+                [self.max_radius; 2],
+                crate::sampling::basis(normal).0,
+            ),
         };
+        let v = normal.cross(u);
+        let (gu, gv) = (gradient.dot(u).abs(), gradient.dot(v).abs());
+        if r[0] * gu > 1.0 {
+            r[0] = 1.0 / gu;
+        }
+        if r[1] * gv > 1.0 {
+            r[1] = 1.0 / gv;
+        }
+        r[0] = r[0].min(r[1]);
+        if r[0] < self.min_radius {
+            r[0] = self.min_radius;
+            r[1] = r[1].max(self.min_radius);
+        }
+        let scale = 1.0 / weight.max(FTINY).sqrt();
+        r[0] *= scale;
+        r[1] = (r[1] * scale).min(2.0 * r[0]);
+        if r[1] > self.max_radius {
+            r[1] = self.max_radius;
+            r[0] = r[0].min(self.max_radius);
+        }
         let mut gradient = gradient;
-        let g2 = gradient.length_squared();
-        if g2 * radius * radius > 1.0 {
-            radius = 1.0 / g2.sqrt();
+        let spread = gu * gu * r[0] * r[0] + gv * gv * r[1] * r[1];
+        if spread > 1.0 {
+            gradient /= spread.sqrt();
         }
-        if radius < self.min_radius {
-            radius = self.min_radius;
-            if g2 * radius * radius > 1.0 {
-                gradient /= radius * g2.sqrt();
-            }
-        }
-        radius /= weight.max(FTINY).sqrt();
-        (radius.min(self.max_radius), gradient)
+        (r, u, gradient)
     }
 }
 
@@ -193,15 +220,13 @@ impl IrradianceCache {
     }
 
     /// The interpolated value at `position` (unit `normal`) for a ray of ambient depth
-    /// `level` and `weight`, or `None` when no record is valid there. `jitter` in [0, 1)
-    /// varies the acceptance limit.
+    /// `level` and `weight`, or `None` when no record is valid there.
     pub fn lookup(
         &self,
         position: DVec3,
         normal: DVec3,
         level: i32,
         weight: f64,
-        jitter: f64,
     ) -> Option<Rgb> {
         let q = Query {
             position,
@@ -210,7 +235,6 @@ impl IrradianceCache {
             weight,
             accuracy: self.settings.accuracy,
             min_radius: self.settings.min_radius,
-            jitter,
         };
         let mut sum = self.read().sum(&q, true);
         wave::with_unit_store(self.id, |local| {

@@ -1,12 +1,15 @@
 //! One cached ambient value ([`Record`]) and how it is weighed and extrapolated at a
-//! nearby point (Ward's weighting with RADIANCE's acceptance tests and gradients).
+//! nearby point (RADIANCE 5+'s anisotropic records: an ellipse of validity from the
+//! hemisphere's Hessian, hat-function weights, gradient extrapolation).
 
 use crate::material::Rgb;
 use glam::DVec3;
+use std::f64::consts::PI;
 
-/// Weight given to a record closer than this in the combined error (avoids a division
-/// by zero at the record's own position, as RADIANCE does).
-const MIN_ERROR: f64 = 1e-3;
+/// Extrapolation factors are clamped to this range; a record whose gradients would scale
+/// its value down to the minimum is not used there (RADIANCE's limits).
+const MIN_SCALE: f64 = 0.05;
+const MAX_SCALE: f64 = 20.0;
 
 /// A cached ambient value: the mean radiance over the cosine-weighted hemisphere about
 /// `normal` at `position`, with what lets it stand in for its neighbourhood.
@@ -17,8 +20,11 @@ pub struct Record {
     pub normal: DVec3,
     /// Mean incoming radiance (irradiance / pi), before any reflectance.
     pub value: Rgb,
-    /// Validity radius (harmonic mean distance of the hemisphere samples, clamped).
-    pub radius: f64,
+    /// Validity radii: `radii[0]` along `u`, `radii[1]` (at least as large) along
+    /// `normal x u`.
+    pub radii: [f64; 2],
+    /// Unit tangent of the smaller radius (the direction of fastest change).
+    pub u: DVec3,
     /// Relative change of the value per unit of translation (in the tangent plane).
     pub pos_gradient: DVec3,
     /// Relative change of the value per radian of normal rotation: the value at normal
@@ -42,70 +48,87 @@ pub struct Query {
     pub accuracy: f64,
     /// The minimum radius (`-ar`): the behind test's tolerance scales with it.
     pub min_radius: f64,
-    /// Uniform number in [0, 1) that jitters the acceptance limit (reduces the visible
-    /// edges of record neighbourhoods, as RADIANCE's jitter does).
-    pub jitter: f64,
+}
+
+impl Query {
+    /// Largest angle between a record's normal and the query's (radians): 10 degrees
+    /// plus `-aa`, opened towards 90 degrees for light rays (RADIANCE's rule).
+    pub fn max_angle(&self) -> f64 {
+        let a = 10f64.to_radians() + self.accuracy;
+        if self.weight < 0.6 {
+            (a - 0.5 * PI) * self.weight.max(0.0).powf(0.13) + 0.5 * PI
+        } else {
+            a
+        }
+    }
 }
 
 impl Record {
+    /// The `v` tangent, along the larger radius.
+    pub fn v(&self) -> DVec3 {
+        self.normal.cross(self.u)
+    }
+
     /// The distance from the record beyond which it is never accepted at `accuracy`.
     pub fn reach(&self, accuracy: f64) -> f64 {
-        1.1 * accuracy * self.radius
+        accuracy * self.radii[1]
     }
 
     /// The interpolation weight of this record at `q`, or `None` when it is not valid
-    /// there: too deep, computed for a lighter ray, too far, turned away, or in front of
-    /// the query point.
+    /// there: too deep, computed for a lighter ray, turned away, in front of the query
+    /// point, or outside its ellipse at `-aa`. The weight is the product of two hat
+    /// functions, of the normals' angle and of the elliptical distance.
     pub fn weight_at(&self, q: &Query) -> Option<f64> {
         if self.level > q.level || (self.level == q.level && self.weight < 0.9 * q.weight) {
-            return None;
-        }
-        let a2 = q.accuracy * q.accuracy * 1.21;
-        let delta = self.position - q.position;
-        let e1 = delta.length_squared() / (self.radius * self.radius);
-        // Written to reject NaN too (a zero radius).
-        if e1.is_nan() || e1 > a2 {
             return None;
         }
         let cos = self.normal.dot(q.normal);
         if cos <= 0.0 {
             return None;
         }
-        let e2 = ((1.0 - cos) * q.weight).max(0.0);
-        if e1 + e2 > a2 {
+        let max_angle = q.max_angle();
+        let angle2 = 2.0 - 2.0 * cos;
+        if angle2 >= max_angle * max_angle {
             return None;
         }
-        // Behind test: a record lying in front of the query point (along the mean
-        // normal) sees a different neighbourhood, e.g. across an inside corner.
-        let ahead = (q.position - self.position).dot(self.normal + q.normal) * 0.5;
+        // Behind test: a record lying in front of the query point (along its normal)
+        // sees a different neighbourhood, e.g. across an inside corner.
+        let delta = q.position - self.position;
+        let ahead = delta.dot(self.normal);
         if ahead < -q.min_radius * q.accuracy - 0.001 {
             return None;
         }
-        let err = e1.sqrt() + e2.sqrt();
-        if err > q.accuracy * (0.9 + 0.2 * q.jitter) {
+        let a2 = q.accuracy * q.accuracy;
+        let (r0, r1) = (self.radii[0], self.radii[1]);
+        let mut dist2 = (ahead / r0) * (ahead / r0);
+        // Written to reject NaN too (a zero radius).
+        if dist2.is_nan() || dist2 >= a2 {
             return None;
         }
-        Some(if err <= MIN_ERROR {
-            1.0 / MIN_ERROR
-        } else {
-            1.0 / err
-        })
+        let du = delta.dot(self.u) / r0;
+        let dv = delta.dot(self.v()) / r1;
+        dist2 += du * du + dv * dv;
+        if dist2.is_nan() || dist2 >= a2 {
+            return None;
+        }
+        let w = (1.0 - angle2.sqrt() / max_angle) * (1.0 - dist2.sqrt() / q.accuracy);
+        Some(w)
     }
 
     /// The record's value moved to `position` with normal `normal` by its gradients
-    /// (`with_gradients` false: the plain value, for comparison).
-    pub fn extrapolate(&self, position: DVec3, normal: DVec3, with_gradients: bool) -> Rgb {
+    /// (`with_gradients` false: the plain value, for comparison); `None` where the
+    /// gradients would scale it to (nearly) nothing.
+    pub fn extrapolate(&self, position: DVec3, normal: DVec3, with_gradients: bool) -> Option<Rgb> {
         if !with_gradients {
-            return self.value;
+            return Some(self.value);
         }
         let d = 1.0
             + self.pos_gradient.dot(position - self.position)
             + self.dir_gradient.dot(self.normal.cross(normal));
-        if d <= 0.0 {
-            Rgb::BLACK
-        } else {
-            self.value * d
+        if d.is_nan() || d <= MIN_SCALE {
+            return None;
         }
+        Some(self.value * d.min(MAX_SCALE))
     }
 }
 
@@ -113,12 +136,14 @@ impl Record {
 mod tests {
     use super::*;
 
+    /// A record at the origin facing +z, radius 1 along x and 2 along y.
     fn record() -> Record {
         Record {
             position: DVec3::ZERO,
             normal: DVec3::Z,
             value: Rgb::gray(1.0),
-            radius: 1.0,
+            radii: [1.0, 2.0],
+            u: DVec3::X,
             pos_gradient: DVec3::ZERO,
             dir_gradient: DVec3::ZERO,
             level: 0,
@@ -134,31 +159,43 @@ mod tests {
             weight: 1.0,
             accuracy: 0.2,
             min_radius: 0.01,
-            jitter: 0.5,
         }
     }
 
+    fn at(x: f64, y: f64) -> Option<f64> {
+        record().weight_at(&query(DVec3::new(x, y, 0.0), DVec3::Z))
+    }
+
     #[test]
-    fn weight_is_ward_s_inverse_error_within_the_accuracy() {
-        let r = record();
-        // At 0.1 radius along the plane: error 0.1, weight 10.
-        let w = r.weight_at(&query(DVec3::new(0.1, 0.0, 0.0), DVec3::Z));
-        assert!((w.unwrap() - 10.0).abs() < 1e-12);
-        // Beyond -aa (with jitter 0.5 the limit is exactly 0.2 radius): rejected.
-        assert!(r
-            .weight_at(&query(DVec3::new(0.21, 0.0, 0.0), DVec3::Z))
-            .is_none());
-        assert!(r
-            .weight_at(&query(DVec3::new(0.19, 0.0, 0.0), DVec3::Z))
-            .is_some());
-        // A normal turned by 15 degrees: sqrt(1 - cos) = 0.185 < 0.2 accepted; 20
-        // degrees (0.246) rejected.
+    fn validity_is_an_ellipse_with_a_hat_weight() {
+        // Elliptical distance 0.1 of -aa 0.2: weight 1 - 0.1/0.2 = 0.5, along either axis.
+        assert!((at(0.1, 0.0).unwrap() - 0.5).abs() < 1e-12);
+        assert!((at(0.0, 0.2).unwrap() - 0.5).abs() < 1e-12);
+        assert!((at(0.0, 0.0).unwrap() - 1.0).abs() < 1e-12);
+        // The ellipse's edge: 0.2 along u, 0.4 along v.
+        assert!(at(0.19, 0.0).is_some() && at(0.21, 0.0).is_none());
+        assert!(at(0.0, 0.39).is_some() && at(0.0, 0.41).is_none());
+        assert!(at(0.15, 0.3).is_none(), "inside both axes, outside the ellipse");
+    }
+
+    #[test]
+    fn normals_must_agree_within_the_angle_limit() {
+        // Limit: 10 degrees + 0.2 radians = 21.5 degrees; the angle weighs like distance.
         let tilt = |deg: f64| DVec3::new(deg.to_radians().sin(), 0.0, deg.to_radians().cos());
+        let r = record();
         assert!(r.weight_at(&query(DVec3::ZERO, tilt(15.0))).is_some());
-        assert!(r.weight_at(&query(DVec3::ZERO, tilt(20.0))).is_none());
-        assert!(r.weight_at(&query(DVec3::ZERO, tilt(30.0))).is_none());
-        // Opposite normals never mix.
+        assert!(r.weight_at(&query(DVec3::ZERO, tilt(25.0))).is_none());
+        let w = r.weight_at(&query(DVec3::ZERO, tilt(10.0))).unwrap();
+        let limit = 10f64.to_radians() + 0.2;
+        let angle = (2.0 - 2.0 * 10f64.to_radians().cos()).sqrt();
+        assert!((w - (1.0 - angle / limit)).abs() < 1e-12);
         assert!(r.weight_at(&query(DVec3::ZERO, -DVec3::Z)).is_none());
+        // Light rays accept wider angles.
+        let mut q = query(DVec3::ZERO, tilt(25.0));
+        q.weight = 0.1;
+        q.level = 1;
+        assert!(q.max_angle() > 30f64.to_radians());
+        assert!(r.weight_at(&q).is_some());
     }
 
     #[test]
@@ -186,17 +223,21 @@ mod tests {
     }
 
     #[test]
-    fn extrapolation_follows_the_gradients() {
+    fn extrapolation_follows_the_gradients_within_limits() {
         let mut r = record();
         r.pos_gradient = DVec3::new(0.5, 0.0, 0.0);
         r.dir_gradient = DVec3::new(0.0, 0.3, 0.0);
-        let v = r.extrapolate(DVec3::new(0.1, 0.0, 0.0), DVec3::Z, true);
+        let v = r.extrapolate(DVec3::new(0.1, 0.0, 0.0), DVec3::Z, true).unwrap();
         assert!((v.avg() - 1.05).abs() < 1e-12);
         // Rotating the normal about +y by a small angle d: normal x n = d y.
         let d: f64 = 0.01;
         let n = DVec3::new(d.sin(), 0.0, d.cos());
-        let v = r.extrapolate(DVec3::ZERO, n, true);
+        let v = r.extrapolate(DVec3::ZERO, n, true).unwrap();
         assert!((v.avg() - (1.0 + 0.3 * d)).abs() < 1e-6);
-        assert_eq!(r.extrapolate(DVec3::X, DVec3::Z, false), Rgb::gray(1.0));
+        assert_eq!(r.extrapolate(DVec3::X, DVec3::Z, false), Some(Rgb::gray(1.0)));
+        // Scaled to nothing: not used; scaled far up: clamped at 20.
+        assert!(r.extrapolate(DVec3::new(-1.95, 0.0, 0.0), DVec3::Z, true).is_none());
+        let v = r.extrapolate(DVec3::new(100.0, 0.0, 0.0), DVec3::Z, true).unwrap();
+        assert_eq!(v.avg(), 20.0);
     }
 }

@@ -1,7 +1,7 @@
 //! A set of records with a spatial index: an octree over the scene cube in which each
 //! record sits at the deepest node that is still at least as large as its reach, so a
 //! lookup visits only the nodes whose box, grown by its own size, holds the point
-//! (RADIANCE's ambient tree, with the reach as the node-size criterion).
+//! (RADIANCE's ambient tree: the reach is `-aa` times the larger radius).
 
 use super::record::{Query, Record};
 use crate::material::Rgb;
@@ -133,8 +133,11 @@ impl Store {
         let n = &self.nodes[node];
         for &id in &n.items {
             let r = &self.records[id as usize];
-            if let Some(w) = r.weight_at(q) {
-                sum.value += r.extrapolate(q.position, q.normal, grad) * w;
+            let Some(w) = r.weight_at(q) else {
+                continue;
+            };
+            if let Some(v) = r.extrapolate(q.position, q.normal, grad) {
+                sum.value += v * w;
                 sum.weight += w;
             }
         }
@@ -172,7 +175,8 @@ mod tests {
             position: p,
             normal: DVec3::Z,
             value: Rgb::gray(1.0),
-            radius,
+            radii: [radius, radius * 1.5],
+            u: DVec3::X,
             pos_gradient: DVec3::ZERO,
             dir_gradient: DVec3::ZERO,
             level: 0,
@@ -196,7 +200,6 @@ mod tests {
                 weight: 1.0,
                 accuracy: 0.2,
                 min_radius: 0.01,
-                jitter: 0.5,
             };
             let tree = store.sum(&q, true);
             let (mut v, mut w) = (0.0, 0.0);

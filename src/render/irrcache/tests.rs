@@ -11,7 +11,8 @@ fn record(p: DVec3, v: f64, radius: f64) -> Record {
         position: p,
         normal: DVec3::Z,
         value: Rgb::gray(v),
-        radius,
+        radii: [radius, radius],
+        u: DVec3::X,
         pos_gradient: DVec3::new(0.01, 0.0, 0.0),
         dir_gradient: DVec3::new(0.0, -0.02, 0.0),
         level: 0,
@@ -27,36 +28,47 @@ fn ambient_resolution_sets_the_radius_limits() {
     assert!((s.max_radius - 2.0 * (1.0 + 1e-6)).abs() < 1e-9);
     let s = settings(0.2, 1024);
     assert!((s.max_radius / s.min_radius - 64.0).abs() < 1e-9);
-    // A close wall (harmonic distance 0.01) cannot make a record smaller than the
-    // minimum: that is what spaces records at least cube / ar apart.
+    // A steeply curved hemisphere cannot make a record smaller than the minimum: that is
+    // what spaces records at least cube / ar apart.
     let s = settings(0.2, 64);
-    let (r, _) = s.radius(0.01, DVec3::ZERO, 1.0);
-    assert_eq!(r, s.min_radius);
-    // Open space gives the maximum; lighter records reach further.
-    assert_eq!(s.radius(f64::INFINITY, DVec3::ZERO, 1.0).0, s.max_radius);
-    let (r1, _) = s.radius(0.5, DVec3::ZERO, 1.0);
-    let (r2, _) = s.radius(0.5, DVec3::ZERO, 0.25);
-    assert!((r2 / r1 - 2.0).abs() < 1e-12);
-    // A steep gradient shrinks the radius to 1/|g|; at the minimum the gradient is capped.
-    let (r, g) = s.radius(1.0, DVec3::new(2.0, 0.0, 0.0), 1.0);
-    assert!((r - 0.5).abs() < 1e-12 && g.x == 2.0);
-    let (r, g) = s.radius(1.0, DVec3::new(100.0, 0.0, 0.0), 1.0);
-    assert_eq!(r, s.min_radius);
-    assert!((g.length() * r - 1.0).abs() < 1e-9);
+    let principal = |r0: f64, r1: f64| {
+        Some(HessianRadii {
+            u: DVec3::Y,
+            radii: [r0, r1],
+        })
+    };
+    let (r, u, _) = s.radii(principal(0.01, 0.02), DVec3::Z, DVec3::ZERO, 1.0);
+    assert_eq!(r, [s.min_radius; 2]);
+    assert_eq!(u, DVec3::Y);
+    // A flat one gives the maximum; lighter records reach further.
+    assert_eq!(s.radii(None, DVec3::Z, DVec3::ZERO, 1.0).0, [s.max_radius; 2]);
+    let (r1, _, _) = s.radii(principal(0.5, 0.7), DVec3::Z, DVec3::ZERO, 1.0);
+    let (r2, _, _) = s.radii(principal(0.5, 0.7), DVec3::Z, DVec3::ZERO, 0.25);
+    assert_eq!(r1, [0.5, 0.7]);
+    assert!((r2[0] / r1[0] - 2.0).abs() < 1e-12 && (r2[1] / r1[1] - 2.0).abs() < 1e-12);
+    // The larger radius is at most twice the smaller.
+    assert_eq!(s.radii(principal(0.5, 1.5), DVec3::Z, DVec3::ZERO, 1.0).0, [0.5, 1.0]);
+    // A steep gradient along a radius shrinks it to 1/|g| (the smaller radius follows);
+    // at the minimum the gradient is capped to change the value by 100 % over the radius.
+    let (r, _, g) = s.radii(principal(1.0, 1.5), DVec3::Z, DVec3::new(0.0, 2.0, 0.0), 1.0);
+    assert!((r[0] - 0.5).abs() < 1e-12 && (r[1] - 1.0).abs() < 1e-12 && g.y == 2.0);
+    let (r, _, g) = s.radii(principal(1.0, 1.5), DVec3::Z, DVec3::new(0.0, 100.0, 0.0), 1.0);
+    assert_eq!(r[0], s.min_radius);
+    assert!((g.length() * r[0] - 1.0).abs() < 1e-9);
 }
 
 #[test]
 fn lookup_needs_a_record_within_the_accuracy() {
     let cache = IrradianceCache::new(settings(0.2, 64));
     assert!(cache
-        .lookup(DVec3::splat(5.0), DVec3::Z, 0, 1.0, 0.5)
+        .lookup(DVec3::splat(5.0), DVec3::Z, 0, 1.0)
         .is_none());
     cache.insert(record(DVec3::splat(5.0), 2.0, 1.0));
-    let v = cache.lookup(DVec3::new(5.1, 5.0, 5.0), DVec3::Z, 0, 1.0, 0.5);
+    let v = cache.lookup(DVec3::new(5.1, 5.0, 5.0), DVec3::Z, 0, 1.0);
     // Extrapolated by the translational gradient: 2 (1 + 0.01 * 0.1).
     assert!((v.unwrap().avg() - 2.002).abs() < 1e-12);
     assert!(cache
-        .lookup(DVec3::new(5.3, 5.0, 5.0), DVec3::Z, 0, 1.0, 0.5)
+        .lookup(DVec3::new(5.3, 5.0, 5.0), DVec3::Z, 0, 1.0)
         .is_none());
     let stats = cache.stats();
     assert_eq!(
@@ -69,7 +81,7 @@ fn lookup_needs_a_record_within_the_accuracy() {
 fn gradients_interpolate_a_linearly_lit_plane_better() {
     // A floor under a ceiling at height h whose radiance grows along x (L = a + b x). The
     // true mean radiance at floor point x is a + b x. Records 0.4 apart (radius from the
-    // hemisphere, -aa 0.3); the interpolation with gradients must beat the one without
+    // hemisphere's Hessian, -aa 0.3); the interpolation with gradients must beat the one without
     // by a wide margin (it is exact for the linear part up to the gradient estimate's
     // error, which the gradient module tests at 10%).
     let (a, b, h) = (1.0, 0.5, 0.5);
@@ -78,14 +90,17 @@ fn gradients_interpolate_a_linearly_lit_plane_better() {
     let (nt, np) = (12, 38);
     for k in 0..8 {
         let x0 = -1.4 + 0.4 * k as f64;
+        let origin = DVec3::new(x0, 0.0, 0.0);
         let mut values = Vec::new();
         let mut distances = Vec::new();
+        let mut points = Vec::new();
         for i in 0..nt {
             for j in 0..np {
                 let w = stratified_cosine(DVec3::Z, i, j, nt, np, 0.5, 0.5);
                 let r = h / w.z;
                 values.push(Rgb::gray(a + b * (x0 + r * w.x)));
                 distances.push(r);
+                points.push(origin + w * r);
             }
         }
         let e = estimate(&Hemisphere {
@@ -95,12 +110,23 @@ fn gradients_interpolate_a_linearly_lit_plane_better() {
             values: &values,
             distances: &distances,
         });
-        let (radius, pos_gradient) = s.radius(e.harmonic_distance, e.pos_gradient, 1.0);
+        let brightness: Vec<f64> = values.iter().map(|v| v.bright()).collect();
+        let principal = principal_radii(&SampleMesh {
+            origin,
+            normal: DVec3::Z,
+            nt,
+            np,
+            points: &points,
+            brightness: &brightness,
+            distances: &distances,
+        });
+        let (radii, u, pos_gradient) = s.radii(principal, DVec3::Z, e.pos_gradient, 1.0);
         store.insert(Record {
-            position: DVec3::new(x0, 0.0, 0.0),
+            position: origin,
             normal: DVec3::Z,
             value: e.mean,
-            radius,
+            radii,
+            u,
             pos_gradient,
             dir_gradient: e.dir_gradient,
             level: 0,
@@ -117,7 +143,6 @@ fn gradients_interpolate_a_linearly_lit_plane_better() {
             weight: 1.0,
             accuracy: s.accuracy,
             min_radius: s.min_radius,
-            jitter: 0.5,
         };
         let truth = a + b * x;
         let g = store.sum(&q, true);
@@ -217,7 +242,7 @@ fn waves_give_the_same_records_on_any_thread_count() {
                 // 50 places visited 4 times each, in a scrambled order.
                 let k = (i * 7) % 50;
                 let p = DVec3::new((k % 10) as f64 * 0.4, (k / 10) as f64 * 0.4, 1.0);
-                match cache.lookup(p, DVec3::Z, 0, 1.0, 0.5) {
+                match cache.lookup(p, DVec3::Z, 0, 1.0) {
                     Some(v) => v.avg(),
                     None => {
                         cache.insert(record(p, i as f64, 1.0));
