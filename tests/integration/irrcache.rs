@@ -1,6 +1,7 @@
 //! The irradiance cache (`-aa -ar -af`) in rtrace and rpict: a furnace sphere against the
 //! Monte Carlo value and the analytic one, the same picture on one and two threads, and
-//! an `-af` file reused by a second render.
+//! an `-af` file reused by a second render (and refused when corrupt or of the older
+//! one-radius format).
 
 use crate::common::{run_tool, run_tool_with_input, scene_octree};
 use std::f64::consts::PI;
@@ -242,7 +243,7 @@ fn an_ambient_file_is_reused_by_the_next_render() {
         "all records loaded: {text}"
     );
     // Every record the first render needed is there: the second computes almost none
-    // (a few where the first one's random acceptance jitter or its refinement differed).
+    // (a few where the first one's adaptive refinement differed).
     let total = cache_records(&second.stderr).unwrap();
     assert!(
         total - made <= made / 20,
@@ -274,6 +275,18 @@ fn an_ambient_file_is_reused_by_the_next_render() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && err.contains("box.amb") && err.contains("checksum"),
+        "{err}"
+    );
+    // A file of the classic one-radius records (format 1) says so.
+    let mut old = b"RPIRRCAC".to_vec();
+    old.extend_from_slice(&1u32.to_le_bytes());
+    old.extend_from_slice(&0u32.to_le_bytes());
+    old.extend_from_slice(&0u64.to_le_bytes());
+    std::fs::write(d.join("box.amb"), &old).unwrap();
+    let o = run_tool(RPICT, &args, d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("box.amb") && err.contains("older version"),
         "{err}"
     );
 }

@@ -215,6 +215,9 @@ fn corrupt_cache_files_are_named_errors() {
     let mut v = good.clone();
     v[8] = 9;
     check(&v, "version 9");
+    let mut v = good.clone();
+    v[8] = 1;
+    check(&v, "older version");
     check(&good[..good.len() - 20], "truncated");
     let mut v = good.clone();
     let mid = v.len() / 2;
@@ -258,4 +261,53 @@ fn waves_give_the_same_records_on_any_thread_count() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
     assert!(one.1.len() < 200, "later waves interpolate");
+}
+
+#[test]
+fn anisotropic_records_bound_the_interpolation_error_of_a_curved_field() {
+    // A field curved along x only, f = 1 + c x^2 (relative gradient 2 c x / f), cached
+    // by records with exact values and gradients, 0.1 apart in x and 0.3 in y (every
+    // point within the ellipses), radii 0.5 along x and 1 along y at -aa 0.2: each usable
+    // record lies within 0.1 in x of the point, where its first-order extrapolation errs
+    // by exactly c dx^2 <= c 0.1^2. The hat-weighted mean errs no more than its worst
+    // record: bound 0.005 with c = 0.5 (a tenth of what records reaching as far in x as
+    // they do in y would allow).
+    let c = 0.5;
+    let f = |x: f64| 1.0 + c * x * x;
+    let s = CacheSettings::new(0.2, 16, DVec3::splat(-4.0), DVec3::splat(4.0));
+    let mut store = Store::new(s.origin, s.size, s.accuracy);
+    for i in 0..41 {
+        for k in 0..15 {
+            let (x, y) = (-2.0 + 0.1 * i as f64, -2.0 + 0.3 * k as f64);
+            store.insert(Record {
+                position: DVec3::new(x, y, 0.0),
+                normal: DVec3::Z,
+                value: Rgb::gray(f(x)),
+                radii: [0.5, 1.0],
+                u: DVec3::X,
+                pos_gradient: DVec3::new(2.0 * c * x / f(x), 0.0, 0.0),
+                dir_gradient: DVec3::ZERO,
+                level: 0,
+                weight: 1.0,
+            });
+        }
+    }
+    let mut worst: f64 = 0.0;
+    for k in 0..200 {
+        let x = -1.5 + 3.0 * ((k * 37) % 200) as f64 / 199.0;
+        let y = -1.5 + 3.0 * ((k * 91) % 200) as f64 / 199.0;
+        let q = Query {
+            position: DVec3::new(x, y, 0.0),
+            normal: DVec3::Z,
+            level: 0,
+            weight: 1.0,
+            accuracy: s.accuracy,
+            min_radius: s.min_radius,
+        };
+        let sum = store.sum(&q, true);
+        assert!(sum.weight > 0.0, "covered at ({x}, {y})");
+        worst = worst.max((sum.value.avg() / sum.weight - f(x)).abs());
+    }
+    assert!(worst <= c * 0.01 * (1.0 + 1e-9), "worst error {worst}");
+    assert!(worst > 0.0, "the curvature is not extrapolated away");
 }
