@@ -30,8 +30,7 @@
 //! Ambient super-sampling (`-as`) is in `supersample.rs`.
 
 use super::irrcache::{
-    estimate, principal_radii, Hemisphere, IrradianceCache, Record, SampleMesh,
-    AVERAGE_REFLECTANCE,
+    estimate, principal_radii, Hemisphere, IrradianceCache, Record, SampleMesh, AVERAGE_REFLECTANCE,
 };
 use super::supersample::Strata;
 use super::trace::{RayState, Tracer};

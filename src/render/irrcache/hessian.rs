@@ -54,10 +54,7 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<[f64; 3]> {
         return None;
     }
     let rel: Vec<DVec3> = mesh.points.iter().map(|p| *p - mesh.origin).collect();
-    let nearest = rel
-        .iter()
-        .map(|r| r.length())
-        .fold(f64::INFINITY, f64::min);
+    let nearest = rel.iter().map(|r| r.length()).fold(f64::INFINITY, f64::min);
     if !(nearest.is_finite() && nearest > FTINY) {
         return None;
     }
@@ -184,7 +181,12 @@ mod tests {
 
     /// A hemisphere about +z whose rays hit the plane z = `height`, each hit shining
     /// `shade(hit point)`.
-    fn ceiling(nt: usize, np: usize, height: f64, shade: impl Fn(DVec3) -> f64) -> Vec<(DVec3, f64, f64)> {
+    fn ceiling(
+        nt: usize,
+        np: usize,
+        height: f64,
+        shade: impl Fn(DVec3) -> f64,
+    ) -> Vec<(DVec3, f64, f64)> {
         let mut out = Vec::new();
         for i in 0..nt {
             for j in 0..np {
@@ -240,9 +242,15 @@ mod tests {
         let expect = (disk_form_factor(d, ring, h) - 2.0 * disk_form_factor(0.0, ring, h)
             + disk_form_factor(-d, ring, h))
             / (d * d);
-        assert!(expect < 0.0, "the disk's form factor peaks above its centre");
+        assert!(
+            expect < 0.0,
+            "the disk's form factor peaks above its centre"
+        );
         for got in [uu, vv] {
-            assert!((got - expect).abs() < 0.03 * expect.abs(), "{got} vs {expect}");
+            assert!(
+                (got - expect).abs() < 0.03 * expect.abs(),
+                "{got} vs {expect}"
+            );
         }
         assert!(uv.abs() < 0.03 * expect.abs());
     }
@@ -271,10 +279,10 @@ mod tests {
         // free: they go as the square root of the scene's lengths).
         let (nt, np) = (8, 25);
         let mut store = Default::default();
-        let far = principal_radii(&mesh_of(&ceiling(nt, np, 2.0, |_| 1.0), nt, np, &mut store))
-            .unwrap();
-        let near = principal_radii(&mesh_of(&ceiling(nt, np, 1.0, |_| 1.0), nt, np, &mut store))
-            .unwrap();
+        let far =
+            principal_radii(&mesh_of(&ceiling(nt, np, 2.0, |_| 1.0), nt, np, &mut store)).unwrap();
+        let near =
+            principal_radii(&mesh_of(&ceiling(nt, np, 1.0, |_| 1.0), nt, np, &mut store)).unwrap();
         let ratio = far.radii[0] / near.radii[0];
         assert!((ratio - 2f64.sqrt()).abs() < 1e-6, "{ratio}");
     }

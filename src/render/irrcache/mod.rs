@@ -110,10 +110,7 @@ impl CacheSettings {
     ) -> ([f64; 2], DVec3, DVec3) {
         let (mut r, u) = match principal {
             Some(p) if p.radii.iter().all(|x| x.is_finite()) => (p.radii, p.u),
-            _ => (
-                [self.max_radius; 2],
-                crate::sampling::basis(normal).0,
-            ),
+            _ => ([self.max_radius; 2], crate::sampling::basis(normal).0),
         };
         let v = normal.cross(u);
         let (gu, gv) = (gradient.dot(u).abs(), gradient.dot(v).abs());
@@ -221,13 +218,7 @@ impl IrradianceCache {
 
     /// The interpolated value at `position` (unit `normal`) for a ray of ambient depth
     /// `level` and `weight`, or `None` when no record is valid there.
-    pub fn lookup(
-        &self,
-        position: DVec3,
-        normal: DVec3,
-        level: i32,
-        weight: f64,
-    ) -> Option<Rgb> {
+    pub fn lookup(&self, position: DVec3, normal: DVec3, level: i32, weight: f64) -> Option<Rgb> {
         let q = Query {
             position,
             normal,

@@ -175,7 +175,10 @@ mod tests {
         // The ellipse's edge: 0.2 along u, 0.4 along v.
         assert!(at(0.19, 0.0).is_some() && at(0.21, 0.0).is_none());
         assert!(at(0.0, 0.39).is_some() && at(0.0, 0.41).is_none());
-        assert!(at(0.15, 0.3).is_none(), "inside both axes, outside the ellipse");
+        assert!(
+            at(0.15, 0.3).is_none(),
+            "inside both axes, outside the ellipse"
+        );
     }
 
     #[test]
@@ -227,17 +230,26 @@ mod tests {
         let mut r = record();
         r.pos_gradient = DVec3::new(0.5, 0.0, 0.0);
         r.dir_gradient = DVec3::new(0.0, 0.3, 0.0);
-        let v = r.extrapolate(DVec3::new(0.1, 0.0, 0.0), DVec3::Z, true).unwrap();
+        let v = r
+            .extrapolate(DVec3::new(0.1, 0.0, 0.0), DVec3::Z, true)
+            .unwrap();
         assert!((v.avg() - 1.05).abs() < 1e-12);
         // Rotating the normal about +y by a small angle d: normal x n = d y.
         let d: f64 = 0.01;
         let n = DVec3::new(d.sin(), 0.0, d.cos());
         let v = r.extrapolate(DVec3::ZERO, n, true).unwrap();
         assert!((v.avg() - (1.0 + 0.3 * d)).abs() < 1e-6);
-        assert_eq!(r.extrapolate(DVec3::X, DVec3::Z, false), Some(Rgb::gray(1.0)));
+        assert_eq!(
+            r.extrapolate(DVec3::X, DVec3::Z, false),
+            Some(Rgb::gray(1.0))
+        );
         // Scaled to nothing: not used; scaled far up: clamped at 20.
-        assert!(r.extrapolate(DVec3::new(-1.95, 0.0, 0.0), DVec3::Z, true).is_none());
-        let v = r.extrapolate(DVec3::new(100.0, 0.0, 0.0), DVec3::Z, true).unwrap();
+        assert!(r
+            .extrapolate(DVec3::new(-1.95, 0.0, 0.0), DVec3::Z, true)
+            .is_none());
+        let v = r
+            .extrapolate(DVec3::new(100.0, 0.0, 0.0), DVec3::Z, true)
+            .unwrap();
         assert_eq!(v.avg(), 20.0);
     }
 }

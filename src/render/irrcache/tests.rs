@@ -41,18 +41,34 @@ fn ambient_resolution_sets_the_radius_limits() {
     assert_eq!(r, [s.min_radius; 2]);
     assert_eq!(u, DVec3::Y);
     // A flat one gives the maximum; lighter records reach further.
-    assert_eq!(s.radii(None, DVec3::Z, DVec3::ZERO, 1.0).0, [s.max_radius; 2]);
+    assert_eq!(
+        s.radii(None, DVec3::Z, DVec3::ZERO, 1.0).0,
+        [s.max_radius; 2]
+    );
     let (r1, _, _) = s.radii(principal(0.5, 0.7), DVec3::Z, DVec3::ZERO, 1.0);
     let (r2, _, _) = s.radii(principal(0.5, 0.7), DVec3::Z, DVec3::ZERO, 0.25);
     assert_eq!(r1, [0.5, 0.7]);
     assert!((r2[0] / r1[0] - 2.0).abs() < 1e-12 && (r2[1] / r1[1] - 2.0).abs() < 1e-12);
     // The larger radius is at most twice the smaller.
-    assert_eq!(s.radii(principal(0.5, 1.5), DVec3::Z, DVec3::ZERO, 1.0).0, [0.5, 1.0]);
+    assert_eq!(
+        s.radii(principal(0.5, 1.5), DVec3::Z, DVec3::ZERO, 1.0).0,
+        [0.5, 1.0]
+    );
     // A steep gradient along a radius shrinks it to 1/|g| (the smaller radius follows);
     // at the minimum the gradient is capped to change the value by 100 % over the radius.
-    let (r, _, g) = s.radii(principal(1.0, 1.5), DVec3::Z, DVec3::new(0.0, 2.0, 0.0), 1.0);
+    let (r, _, g) = s.radii(
+        principal(1.0, 1.5),
+        DVec3::Z,
+        DVec3::new(0.0, 2.0, 0.0),
+        1.0,
+    );
     assert!((r[0] - 0.5).abs() < 1e-12 && (r[1] - 1.0).abs() < 1e-12 && g.y == 2.0);
-    let (r, _, g) = s.radii(principal(1.0, 1.5), DVec3::Z, DVec3::new(0.0, 100.0, 0.0), 1.0);
+    let (r, _, g) = s.radii(
+        principal(1.0, 1.5),
+        DVec3::Z,
+        DVec3::new(0.0, 100.0, 0.0),
+        1.0,
+    );
     assert_eq!(r[0], s.min_radius);
     assert!((g.length() * r[0] - 1.0).abs() < 1e-9);
 }
@@ -60,9 +76,7 @@ fn ambient_resolution_sets_the_radius_limits() {
 #[test]
 fn lookup_needs_a_record_within_the_accuracy() {
     let cache = IrradianceCache::new(settings(0.2, 64));
-    assert!(cache
-        .lookup(DVec3::splat(5.0), DVec3::Z, 0, 1.0)
-        .is_none());
+    assert!(cache.lookup(DVec3::splat(5.0), DVec3::Z, 0, 1.0).is_none());
     cache.insert(record(DVec3::splat(5.0), 2.0, 1.0));
     let v = cache.lookup(DVec3::new(5.1, 5.0, 5.0), DVec3::Z, 0, 1.0);
     // Extrapolated by the translational gradient: 2 (1 + 0.01 * 0.1).
