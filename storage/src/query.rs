@@ -16,7 +16,7 @@
 //! still allocates its block).
 
 use crate::block::left_groups;
-use crate::codec::Q_LIMIT;
+use crate::codec::u24;
 use crate::error::{Error, Result};
 use crate::map::{BlockBytes, PhotonMap};
 use crate::photon::Photon;
@@ -175,10 +175,9 @@ struct Collector<'a> {
     found: &'a mut Vec<Neighbour>,
     /// kNN: a max-heap of candidates by distance.
     heap: &'a mut Vec<Candidate>,
-    /// The kNN heap holds k photons.
-    full: bool,
-    /// The squared search radius: the caller's until the heap is full, then the k-th's.
-    bound: f64,
+    /// Admitted is strictly below this: just above the caller's squared radius (so it
+    /// is inclusive) until the heap is full, then the k-th's squared distance.
+    limit: f64,
 }
 
 impl Collector<'_> {
@@ -186,11 +185,7 @@ impl Collector<'_> {
     /// the heap fills, then strictly nearer than the k-th.
     #[inline(always)]
     fn admits(&self, d2: f64) -> bool {
-        if self.full {
-            d2 < self.bound
-        } else {
-            d2 <= self.bound
-        }
+        d2 < self.limit
     }
 
     /// Adds a kNN candidate.
@@ -211,8 +206,7 @@ impl Collector<'_> {
             }
             h[i] = c;
             if h.len() >= k {
-                self.full = true;
-                self.bound = h[0].0;
+                self.limit = h[0].0;
             }
         } else {
             // Replace the root: move the hole down along the larger child, one comparison
@@ -233,7 +227,7 @@ impl Collector<'_> {
                 i = big;
             }
             h[i] = c;
-            self.bound = h[0].0;
+            self.limit = h[0].0;
         }
     }
 }
@@ -319,8 +313,9 @@ impl PhotonMap {
         let mut c = Collector {
             found,
             heap,
-            full: false,
-            bound: max_dist2,
+            // One comparison per test: `d2 <= r2` is `d2 < next_up(r2)` (for an infinite
+            // radius, every finite distance).
+            limit: max_dist2.next_up(),
         };
         let group = self.header.group_photons as usize;
         let mut open: [(u32, Option<BlockBytes<'_>>); OPEN_BLOCKS] =
@@ -465,22 +460,23 @@ impl PhotonMap {
             };
             let view = self.view(b, bytes)?;
             let gv = view.group(e.g0 as usize);
+            let xyz = [gv.coords(0), gv.coords(1), gv.coords(2)];
             for c0 in (0..gv.len()).step_by(CHUNK) {
                 let c1 = (c0 + CHUNK).min(gv.len());
                 // Distances of the chunk first, in a loop over three dense coordinate
                 // arrays; rounded exactly as the decoded photon's position minus `at`.
                 let mut d2s = [0f64; CHUNK];
-                // Each coordinate read as 4 bytes, the next field's first byte masked off
-                // (z's last is followed by the fluxes).
-                let words = |a: usize| {
-                    gv.coords_padded(a)[3 * c0..3 * c1 + 1]
-                        .windows(4)
-                        .step_by(3)
-                        .map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]) & Q_LIMIT)
-                };
-                for (d2, ((qx, qy), qz)) in d2s.iter_mut().zip(words(0).zip(words(1)).zip(words(2)))
+                // Three dense arrays of 3-byte coordinates, read in exact chunks (no
+                // per-photon bounds checks); rounded exactly as the decoded photon's
+                // position minus `at`.
+                let coords = |a: usize| xyz[a][3 * c0..3 * c1].chunks_exact(3);
+                for (d2, ((x, y), z)) in d2s.iter_mut().zip(coords(0).zip(coords(1)).zip(coords(2)))
                 {
-                    let q = [qx, qy, qz];
+                    let q = [
+                        u24([x[0], x[1], x[2]]),
+                        u24([y[0], y[1], y[2]]),
+                        u24([z[0], z[1], z[2]]),
+                    ];
                     let dx = (frame.min[0] + q[0] as f64 * frame.scale[0]) - at[0];
                     let dy = (frame.min[1] + q[1] as f64 * frame.scale[1]) - at[1];
                     let dz = (frame.min[2] + q[2] as f64 * frame.scale[2]) - at[2];
@@ -511,7 +507,11 @@ impl PhotonMap {
             // Non-negative distances order as their bits.
             c.heap
                 .sort_unstable_by_key(|&(d2, block, i)| (d2.to_bits(), block, i));
-            for &(dist2, block, i) in c.heap.iter() {
+            // Consecutive survivors mostly share a block: its view is made once per run.
+            let mut i_survivor = 0;
+            let survivors = &c.heap[..];
+            while i_survivor < survivors.len() {
+                let block = survivors[i_survivor].1;
                 let b = block as usize;
                 let fetched;
                 let bytes = match open.iter().find(|o| o.0 == block) {
@@ -522,11 +522,16 @@ impl PhotonMap {
                     }
                 };
                 let view = self.view(b, bytes)?;
-                let gv = view.group(i as usize / group);
-                c.found.push(Neighbour {
-                    dist2,
-                    photon: gv.packed(i as usize % group).decode(&self.index[b].frame),
-                });
+                let frame = &self.index[b].frame;
+                while let Some(&(dist2, _, i)) = survivors.get(i_survivor).filter(|s| s.1 == block)
+                {
+                    let gv = view.group(i as usize / group);
+                    c.found.push(Neighbour {
+                        dist2,
+                        photon: gv.packed(i as usize % group).decode(frame),
+                    });
+                    i_survivor += 1;
+                }
             }
         } else {
             found_sort(c.found);
