@@ -231,6 +231,15 @@ impl PhotonMap {
         }
     }
 
+    /// A raw map's block `block` groups, straight from the mapped file (what a query
+    /// prefetches before it reads them); `None` for compressed maps.
+    pub(crate) fn mapped_groups(&self, block: usize) -> Option<&[u8]> {
+        match self.header.compression {
+            Compression::Raw => Some(&self.stored(block)[self.tree_len(block)..]),
+            Compression::Zstd { .. } => None,
+        }
+    }
+
     fn tree_len(&self, block: usize) -> usize {
         tree_bytes(
             self.index[block].count as usize,

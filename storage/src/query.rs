@@ -16,13 +16,30 @@
 //! still allocates its block).
 
 use crate::block::left_groups;
-use crate::codec::u24;
+use crate::codec::{u24, RECORD_BYTES};
 use crate::error::{Error, Result};
 use crate::map::{BlockBytes, PhotonMap};
 use crate::photon::Photon;
 
 /// Photons of a group whose distances the leaf loop computes at once.
-const CHUNK: usize = 64;
+const CHUNK: usize = 32;
+
+/// Asks the CPU to start loading `bytes` into its caches (a hint: no effect on results).
+#[inline(always)]
+fn prefetch(bytes: &[u8]) {
+    #[cfg(target_arch = "x86_64")]
+    for line in bytes.chunks(64) {
+        // SAFETY: SSE is part of x86_64's baseline, and a prefetch of any address only
+        // hints the cache (it cannot fault); this one is inside a live slice anyway.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                line.as_ptr().cast(),
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = bytes;
+}
 
 /// One photon found, with its squared distance to the query point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -400,10 +417,37 @@ impl PhotonMap {
             // decompressed only where a group is reached.
             let nodes = self.block_tree(b)?;
             let frame = &self.index[b].frame;
+            let mapped = self.mapped_groups(b);
+            let count = self.index[b].count as usize;
+            // A leaf group's coordinates are fetched ahead of their distance loop (raw maps).
+            let prefetch_group = |g: u32| {
+                if let Some(m) = mapped {
+                    let start = g as usize * group;
+                    let n = group.min(count.saturating_sub(start));
+                    if let Some(coords) = m.get(start * RECORD_BYTES..start * RECORD_BYTES + 9 * n)
+                    {
+                        prefetch(coords);
+                    }
+                }
+            };
             // Down the group tree along the nearer child to a group.
             while e.g1 - e.g0 > 1 {
                 let gl = e.g0 + left_groups((e.g1 - e.g0) as usize) as u32;
                 let (l, r) = (e.node + 1, e.node + 2 * (gl - e.g0));
+                // A right child lies a whole subtree away from its parent (depth-first
+                // layout): the children's right children are fetched a level ahead.
+                // Likewise the photons of leaves at most two levels down.
+                for (child, g0, n) in [(l, e.g0, gl - e.g0), (r, gl, e.g1 - gl)] {
+                    if n <= 2 {
+                        (g0..g0 + n).for_each(prefetch_group);
+                    }
+                    if n > 1 {
+                        let grandchild = child + 2 * left_groups(n as usize) as u32;
+                        if let Some(node) = nodes.get(grandchild as usize) {
+                            prefetch(bytemuck::bytes_of(node));
+                        }
+                    }
+                }
                 let (llo, lhi) = nodes[l as usize].world_box(frame);
                 let (rlo, rhi) = nodes[r as usize].world_box(frame);
                 let dl = box_dist2(&llo, &lhi, &at);
