@@ -417,9 +417,14 @@ impl PhotonMap {
             // decompressed only where a group is reached.
             let nodes = self.block_tree(b)?;
             let frame = &self.index[b].frame;
-            let mapped = self.mapped_groups(b);
+            // Raw: from the mapped file; compressed: only a block this query holds open.
+            let mapped = self.mapped_groups(b).or_else(|| {
+                open.iter()
+                    .find(|o| o.0 == e.block)
+                    .and_then(|o| o.1.as_deref())
+            });
             let count = self.index[b].count as usize;
-            // A leaf group's coordinates are fetched ahead of their distance loop (raw maps).
+            // A leaf group's coordinates are fetched ahead of their distance loop.
             let prefetch_group = |g: u32| {
                 if let Some(m) = mapped {
                     let start = g as usize * group;
