@@ -11,6 +11,10 @@
 //! fill the heap from whichever block comes first; best first, the groups of neighbouring
 //! blocks are visited in one distance order (on 1e6 room photons: 140 instead of 255
 //! photons admitted per k = 50 query).
+//! The in-block trees are depth first, so a right child lies a subtree away from its
+//! parent: the descent prefetches the next level's right children and the coordinates of
+//! leaf groups two levels down (on 1e6 photons the right-child load was the hottest cache
+//! miss). Prefetches are hints only; results do not depend on them.
 //! The caller owns the result buffer ([`Neighbours`]), whose scratch vectors are reused:
 //! after the first few queries a search allocates nothing (on compressed maps a cache miss
 //! still allocates its block).
