@@ -778,11 +778,7 @@ fn argument_errors_name_the_primitive() {
             "{e}"
         );
     }
-    for kind in [
-        PrimType::Bsdf,
-        PrimType::ABsdf,
-        PrimType::Ashik2,
-    ] {
+    for kind in [PrimType::Bsdf, PrimType::ABsdf, PrimType::Ashik2] {
         let e = parse(kind, &[], &[]).unwrap_err().to_string();
         assert!(
             e.contains("not yet supported") && e.contains(kind.name()),
