@@ -18,7 +18,9 @@ use glam::DVec3;
 
 use crate::func::data::DataFile;
 use crate::func::ray::{renderer_builder, FuncTransform, RayEnv, RayVars};
-use crate::func::{ContextId, Env, EvalError, Evaluator, FuncProgram, Handle, HostId};
+use crate::func::{
+    ContextId, Env, EvalError, Evaluator, FuncProgram, Handle, HostId, ProgramBuilder,
+};
 
 use super::color::Rgb;
 
@@ -69,6 +71,26 @@ pub fn find_file(search: &[PathBuf], name: &str) -> Result<PathBuf, CodeError> {
     crate::func::path::find_file(name).ok_or_else(|| CodeError::NotFound(name.to_string()))
 }
 
+/// Loads a material's function file (`.` for none: the global context) into `b`, in the
+/// context named after the file as RADIANCE names it; returns that context.
+pub fn load_function_file(
+    b: &mut ProgramBuilder,
+    search: &[PathBuf],
+    funcfile: &str,
+) -> Result<ContextId, CodeError> {
+    if funcfile == "." {
+        return Ok(ContextId::GLOBAL);
+    }
+    let path = find_file(search, funcfile)?;
+    let text = std::fs::read_to_string(&path).map_err(|source| CodeError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let ctx = b.context(&crate::func::path::context_name(funcfile));
+    b.add_source(&path.display().to_string(), &text, ctx)?;
+    Ok(ctx)
+}
+
 /// Loads a data file through the search path.
 pub fn load_data(search: &[PathBuf], name: &str) -> Result<Arc<DataFile>, CodeError> {
     let path = find_file(search, name)?;
@@ -91,18 +113,7 @@ impl BrdfCode {
             b.host_variable(v);
         }
         crate::func::bsdf_frame::add_bsdf_frame(&mut b)?;
-        let ctx = if funcfile == "." {
-            ContextId::GLOBAL
-        } else {
-            let path = find_file(search, funcfile)?;
-            let text = std::fs::read_to_string(&path).map_err(|source| CodeError::Io {
-                path: path.display().to_string(),
-                source,
-            })?;
-            let ctx = b.context(&crate::func::path::context_name(funcfile));
-            b.add_source(&path.display().to_string(), &text, ctx)?;
-            ctx
-        };
+        let ctx = load_function_file(&mut b, search, funcfile)?;
         let prog = b.build()?;
         Ok(BrdfCode {
             prog,

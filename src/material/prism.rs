@@ -31,12 +31,14 @@ use glam::{DAffine3, DMat3, DVec3};
 
 use super::args::ArgCheck;
 use super::brdf::{code_error, label, name_error};
-use super::brdf_program::{errors, find_file, with_evaluator, BrdfCode, CodeError, HitVars};
+use super::brdf_program::{
+    errors, load_function_file, with_evaluator, BrdfCode, CodeError, HitVars,
+};
 use super::frame::FTINY;
 use super::scatter::{Medium, SpawnKind, SpecularRay};
 use super::MaterialError;
 use crate::func::ray::{renderer_builder, FuncTransform, RayVars};
-use crate::func::{ContextId, Handle};
+use crate::func::Handle;
 use crate::scene::{PrimType, Primitive};
 
 /// The variables these materials add (host-variable order): the relayed source direction.
@@ -250,18 +252,7 @@ fn compile(
         b.host_variable(v);
     }
     let funcfile = &strings[file];
-    let ctx = if funcfile == "." {
-        ContextId::GLOBAL
-    } else {
-        let path = find_file(search, funcfile)?;
-        let text = std::fs::read_to_string(&path).map_err(|source| CodeError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        let ctx = b.context(&crate::func::path::context_name(funcfile));
-        b.add_source(&path.display().to_string(), &text, ctx)?;
-        ctx
-    };
+    let ctx = load_function_file(&mut b, search, funcfile)?;
     Ok(BrdfCode {
         prog: b.build()?,
         ctx,
