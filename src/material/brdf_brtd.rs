@@ -170,12 +170,7 @@ pub(super) fn shade(m: &BrdfFunc, frame: &ShadingFrame, ray: &RayVars) -> BrdfSh
 /// What a shadow ray keeps through a BRTDfunc: its transmission coefficients.
 pub(super) fn shadow_transmission(m: &BrdfFunc, frame: &ShadingFrame) -> Option<Rgb> {
     let o = frame.oriented(true);
-    let ray = RayVars {
-        dir: frame.dir,
-        normal: frame.normal,
-        rdot: frame.rod(),
-        ..RayVars::default()
-    };
+    let ray = super::frame_ray_vars(frame);
     let vars = HitVars::new(&m.compiled.code, ray, o.pnorm, o.pdot, frame.pattern);
     coefficient(m, &vars, 3).filter(|c| !c.is_black())
 }

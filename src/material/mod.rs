@@ -170,6 +170,17 @@ pub enum ShadowHit {
     Antimatter,
 }
 
+/// The function variables a hit's frame alone gives (direction, normal, `Rdot`): what the
+/// programmable materials see where the caller has no more of the ray.
+pub(crate) fn frame_ray_vars(frame: &ShadingFrame) -> crate::func::ray::RayVars {
+    crate::func::ray::RayVars {
+        dir: frame.dir,
+        normal: frame.normal,
+        rdot: frame.rod(),
+        ..Default::default()
+    }
+}
+
 impl Material {
     /// The material of primitive `index` of `scene`.
     pub fn from_index(scene: &Scene, index: ObjIndex) -> Result<Material, MaterialError> {
@@ -276,32 +287,14 @@ impl Material {
             Material::Antimatter(_) => Shade::Antimatter,
             Material::Mist(_) => Shade::PassThrough,
             Material::BrdfFunc(m) => {
-                let ray = crate::func::ray::RayVars {
-                    dir: frame.dir,
-                    normal: frame.normal,
-                    rdot: frame.rod(),
-                    ..Default::default()
-                };
+                let ray = frame_ray_vars(frame);
                 m.shade(frame, params, &ray)
                     .map_or(Shade::PassThrough, Shade::BrdfFunc)
             }
-            Material::Prism(m) => Shade::Prism(m.shade(&crate::func::ray::RayVars {
-                dir: frame.dir,
-                normal: frame.normal,
-                rdot: frame.rod(),
-                ..Default::default()
-            })),
-            Material::Wgmd(_) => self.shade_in(
-                frame,
-                params,
-                &crate::func::ray::RayVars {
-                    dir: frame.dir,
-                    normal: frame.normal,
-                    rdot: frame.rod(),
-                    ..Default::default()
-                },
-                &SameFrame(*frame),
-            ),
+            Material::Prism(m) => Shade::Prism(m.shade(&frame_ray_vars(frame))),
+            Material::Wgmd(_) => {
+                self.shade_in(frame, params, &frame_ray_vars(frame), &SameFrame(*frame))
+            }
         }
     }
 
@@ -409,12 +402,7 @@ impl Material {
             Material::Wgmd(_) => self.shadow_in(
                 frame,
                 &ShadeParams::default(),
-                &crate::func::ray::RayVars {
-                    dir: frame.dir,
-                    normal: frame.normal,
-                    rdot: frame.rod(),
-                    ..Default::default()
-                },
+                &frame_ray_vars(frame),
                 &SameFrame(*frame),
             ),
             // Only shadow rays toward its own virtual sources pass (render/relay.rs).
