@@ -13,7 +13,7 @@
 //! [`TraceRequest::sample_index`]) is keyed by the pixel index, and which pixels are traced
 //! depends only on traced values, so the picture does not depend on the thread count.
 //! With an irradiance cache, each parallel step (a traced row's grid pixels, the gaps
-//! refined along it, the columns filled below it) runs as a wave of units of
+//! refined along it, the columns filled below it) runs as waves of `WAVE_UNITS` units of
 //! [`UNIT_PIXELS`] (see [`super::irrcache::run_units`]), so the cache, too, fills the
 //! same way on any thread count.
 
@@ -30,6 +30,10 @@ const JITTER_DOMAIN: u64 = 0x6a69_7474;
 
 /// Pixels (or columns, or gaps) traced in order by one unit of a cache wave.
 pub const UNIT_PIXELS: usize = 4;
+/// Units per cache wave: units of one wave cannot use each other's new records, so
+/// larger waves duplicate records (the second ambient level's, spread over the scene),
+/// smaller ones leave the threads less to balance (measured in docs/irrcache.md).
+const WAVE_UNITS: usize = 8;
 
 /// How to sample the picture.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -132,7 +136,7 @@ pub fn render<E>(
             let gap = row - top;
             if gap > 1 {
                 let xs: Vec<usize> = (0..xres).collect();
-                let columns: Vec<Vec<Rgb>> = run_units(cache, &xs, UNIT_PIXELS, usize::MAX, |&x| {
+                let columns: Vec<Vec<Rgb>> = run_units(cache, &xs, UNIT_PIXELS, WAVE_UNITS, |&x| {
                     let mut col = vec![Rgb::BLACK; gap + 1];
                     col[0] = above[x];
                     col[gap] = line[x];
@@ -224,7 +228,7 @@ impl Sampler<'_> {
         let xres = self.opts.xres;
         let cache = self.tracer.irradiance_cache();
         let columns = grid(xres, step);
-        let samples: Vec<Rgb> = run_units(cache, &columns, UNIT_PIXELS, usize::MAX, |&x| {
+        let samples: Vec<Rgb> = run_units(cache, &columns, UNIT_PIXELS, WAVE_UNITS, |&x| {
             self.pixel(x, row)
         });
         let mut line = vec![Rgb::BLACK; xres];
@@ -235,7 +239,7 @@ impl Sampler<'_> {
             return line;
         }
         let gaps: Vec<(usize, usize)> = columns.windows(2).map(|w| (w[0], w[1])).collect();
-        let filled: Vec<Vec<Rgb>> = run_units(cache, &gaps, UNIT_PIXELS, usize::MAX, |&(a, b)| {
+        let filled: Vec<Vec<Rgb>> = run_units(cache, &gaps, UNIT_PIXELS, WAVE_UNITS, |&(a, b)| {
             let mut seg = line[a..=b].to_vec();
             self.fill(&mut seg, 0, b - a, |i| (a + i, row));
             seg
