@@ -1,16 +1,12 @@
 //! mkpmap -appb / -appt end to end: the options reach the precomputation, the report
 //! carries the bias compensation statistics (manual 5.3), bad thresholds are refused.
 
+use crate::common::output_text;
 use radphoton_storage::{CacheOptions, MapKind, PhotonMap};
 use std::path::Path;
-use std::process::Output;
 
 const OCONV: &str = env!("CARGO_BIN_EXE_oconv");
 const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
 
 /// A closed grey unit cube lit by a small downward lamp under the ceiling.
 const SCENE: &str = "void plastic grey 0 0 5 .5 .5 .5 0 0
@@ -27,7 +23,7 @@ lamp polygon l 0 0 12 .495 .495 .99 .495 .505 .99 .505 .505 .99 .505 .495 .99
 fn octree(dir: &Path) {
     std::fs::write(dir.join("box.rad"), SCENE).unwrap();
     let out = crate::common::run_tool(OCONV, &["box.rad"], dir);
-    assert!(out.status.success(), "oconv: {}", text(&out));
+    assert!(out.status.success(), "oconv: {}", output_text(&out));
     std::fs::write(dir.join("box.oct"), &out.stdout).unwrap();
 }
 
@@ -39,7 +35,7 @@ fn appb_reports_bias_statistics_and_appt_short_gathers() {
         "-apP", "0.2", "-appb", "p.gpm", "5k", "10", "100", "-appt", "1000", "box.oct",
     ];
     let out = crate::common::run_tool(MKPMAP, &args, dir.path());
-    let log = text(&out);
+    let log = output_text(&out);
     assert!(out.status.success(), "{log}");
     let map = PhotonMap::open(dir.path().join("p.gpm"), CacheOptions { budget_bytes: 0 }).unwrap();
     assert_eq!(map.header().kind, MapKind::PrecomputedGlobal);
@@ -62,6 +58,6 @@ fn appt_rejects_negative_thresholds() {
     let args = ["-appt", "-1", "-app", "p.gpm", "1k", "20", "box.oct"];
     let out = crate::common::run_tool(MKPMAP, &args, dir.path());
     assert!(!out.status.success());
-    assert!(text(&out).contains("-appt"), "{}", text(&out));
+    assert!(output_text(&out).contains("-appt"), "{}", output_text(&out));
     assert!(!dir.path().join("p.gpm").exists());
 }

@@ -16,9 +16,9 @@
 //! reflected sun arrives at the same elevation), alpha the sun's angular radius and F the
 //! fraction of a disc on one side of a chord: `F(t) = 1/2 + (t sqrt(1-t^2) + asin t)/pi`.
 
+use crate::common::{output_text, run_ok};
 use std::f64::consts::PI;
 use std::path::Path;
-use std::process::Output;
 
 const OCONV: &str = env!("CARGO_BIN_EXE_oconv");
 const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
@@ -27,16 +27,6 @@ const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
 /// The mirror's reflectance and the sun's angular radius (radians).
 const MIRROR: f64 = 0.9;
 const ALPHA: f64 = PI / 180.0;
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
-
-fn run(exe: &str, args: &[&str], input: &[u8], dir: &Path) -> Output {
-    let out = crate::common::run_tool_with_input(exe, args, input, dir);
-    assert!(out.status.success(), "{exe} {args:?}: {}", text(&out));
-    out
-}
 
 fn scene(dir: &Path) {
     let s = format!(
@@ -49,7 +39,7 @@ fn scene(dir: &Path) {
         2.0 * ALPHA.to_degrees()
     );
     std::fs::write(dir.join("caustic.rad"), s).unwrap();
-    let out = run(OCONV, &["caustic.rad"], b"", dir);
+    let out = run_ok(OCONV, &["caustic.rad"], b"", dir);
     std::fs::write(dir.join("caustic.oct"), &out.stdout).unwrap();
 }
 
@@ -91,12 +81,12 @@ fn irradiance(dir: &Path, args: &[&str], points: &[[f64; 2]]) -> Vec<f64> {
     let mut all = vec!["-h", "-I", "-ab", "0", "-aa", "0"];
     all.extend_from_slice(args);
     all.push("caustic.oct");
-    let out = run(RTRACE, &all, input(points).as_bytes(), dir);
+    let out = run_ok(RTRACE, &all, input(points).as_bytes(), dir);
     let v: Vec<f64> = String::from_utf8_lossy(&out.stdout)
         .lines()
         .filter_map(|l| l.split_whitespace().next()?.parse().ok())
         .collect();
-    assert_eq!(v.len(), points.len(), "{}", text(&out));
+    assert_eq!(v.len(), points.len(), "{}", output_text(&out));
     v
 }
 
@@ -110,7 +100,7 @@ struct Setup {
 fn setup(photons: &str, seed: &str) -> Setup {
     let dir = tempfile::tempdir().unwrap();
     scene(dir.path());
-    run(
+    run_ok(
         MKPMAP,
         &[
             "-apr",

@@ -103,3 +103,20 @@ pub fn inward_box(m: &str, s: f64) -> String {
     }
     out
 }
+
+/// A program's standard output and standard error, for assertion messages.
+pub fn output_text(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
+}
+
+/// [`run_tool_with_input`] for a run that must succeed: a failure panics with what the
+/// program printed.
+pub fn run_ok(exe: &str, args: &[&str], input: &[u8], dir: &std::path::Path) -> Output {
+    let out = run_tool_with_input(exe, args, input, dir);
+    assert!(
+        out.status.success(),
+        "{exe} {args:?}: {}",
+        output_text(&out)
+    );
+    out
+}

@@ -2,6 +2,7 @@
 //! photons whatever its flux, the map's flux is the scene's indirect flux, and `rtrace`
 //! renders it as a global map.
 
+use crate::common::output_text;
 use crate::common::{inward_box, run_tool_with_input, scene_octree};
 use radphoton_storage::{CacheOptions, MapKind, PhotonMap};
 use std::path::Path;
@@ -9,10 +10,6 @@ use std::process::Output;
 
 const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
 const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
 
 /// A closed 2 m grey cube with a bright and a 50 times dimmer lamp.
 fn two_lamp_room() -> String {
@@ -47,7 +44,7 @@ fn mean_irradiance(dir: &Path, args: &[&str]) -> f64 {
     a.extend_from_slice(args);
     a.push("scene.oct");
     let o = run_tool_with_input(RTRACE, &a, input.as_bytes(), dir);
-    assert!(o.status.success(), "rtrace {a:?}: {}", text(&o));
+    assert!(o.status.success(), "rtrace {a:?}: {}", output_text(&o));
     let v: Vec<f64> = String::from_utf8_lossy(&o.stdout)
         .split_whitespace()
         .map(|w| w.parse::<f64>().unwrap())
@@ -61,9 +58,9 @@ fn every_source_contributes_the_same_photon_count_and_the_flux_is_kept() {
     let (dir, _) = scene_octree(&two_lamp_room());
     let d = dir.path();
     let o = mkpmap(d, &["-apC", "c.pm", "20k", "scene.oct"]);
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
     let o = mkpmap(d, &["-apg", "g.pm", "20k", "scene.oct"]);
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
     let (per_c, flux_c, kind) = census(&d.join("c.pm"));
     let (per_g, flux_g, _) = census(&d.join("g.pm"));
     assert_eq!(kind, MapKind::Contribution);
@@ -93,7 +90,7 @@ fn a_contribution_map_is_built_alone() {
         d,
         &["-apg", "g.pm", "2k", "-apC", "c.pm", "2k", "scene.oct"],
     );
-    assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("ignored"), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
+    assert!(output_text(&o).contains("ignored"), "{}", output_text(&o));
     assert!(d.join("c.pm").is_file() && !d.join("g.pm").exists());
 }

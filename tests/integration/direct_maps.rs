@@ -2,10 +2,10 @@
 //! irradiance replaces source sampling, checked on the infinite plane under a point source
 //! (`E = pi L r^2 h / d^3`), and the errors and combinations around it.
 
+use crate::common::output_text;
 use crate::common::{inward_box, run_tool_with_input, scene_octree};
 use std::f64::consts::PI;
 use std::path::Path;
-use std::process::Output;
 
 const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
 const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
@@ -15,10 +15,6 @@ const RPICT: &str = env!("CARGO_BIN_EXE_rpict");
 const LAMP_R: f64 = 0.05;
 const LAMP_L: f64 = 100.0;
 const H: f64 = 1.0;
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
 
 /// A 200 x 200 grey square (effectively infinite) under a small light sphere.
 fn plane_scene() -> String {
@@ -58,7 +54,7 @@ fn rtrace_i(dir: &Path, args: &[&str], points: &[(f64, f64)]) -> Vec<f64> {
     a.extend_from_slice(args);
     a.push("scene.oct");
     let o = run_tool_with_input(RTRACE, &a, input.as_bytes(), dir);
-    assert!(o.status.success(), "rtrace {a:?}: {}", text(&o));
+    assert!(o.status.success(), "rtrace {a:?}: {}", output_text(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     let values: Vec<f64> = out
         .lines()
@@ -73,7 +69,7 @@ fn rtrace_i(dir: &Path, args: &[&str], points: &[(f64, f64)]) -> Vec<f64> {
 
 fn mkpmap(dir: &Path, args: &[&str]) {
     let o = run_tool_with_input(MKPMAP, args, b"", dir);
-    assert!(o.status.success(), "mkpmap {args:?}: {}", text(&o));
+    assert!(o.status.success(), "mkpmap {args:?}: {}", output_text(&o));
 }
 
 #[test]
@@ -171,7 +167,7 @@ fn direct_map_casts_the_photons_shadows_and_renders_pictures() {
         b"",
         dir,
     );
-    assert!(o.status.success(), "rpict: {}", text(&o));
+    assert!(o.status.success(), "rpict: {}", output_text(&o));
     assert!(o.stdout.starts_with(b"#?RADIANCE"), "not a picture");
 }
 
@@ -204,7 +200,7 @@ fn direct_and_global_maps_render_together() {
         a.extend_from_slice(args);
         a.push("scene.oct");
         let o = run_tool_with_input(RTRACE, &a, input.as_bytes(), d);
-        assert!(o.status.success(), "rtrace {a:?}: {}", text(&o));
+        assert!(o.status.success(), "rtrace {a:?}: {}", output_text(&o));
         let s = String::from_utf8_lossy(&o.stdout);
         let v: Vec<f64> = s
             .split_whitespace()

@@ -4,6 +4,7 @@
 //! extremes (k larger than the map, split planes, 2^32+ photon arithmetic) are in
 //! storage/tests/extremes.rs and src/gather/tests.rs.
 
+use crate::common::{output_text, run_ok};
 use radphoton_storage::{CacheOptions, PhotonMap};
 use std::f64::consts::PI;
 use std::path::Path;
@@ -17,19 +18,9 @@ const PVALUE: &str = env!("CARGO_BIN_EXE_pvalue");
 const GENBOX: &str = env!("CARGO_BIN_EXE_genbox");
 const XFORM: &str = env!("CARGO_BIN_EXE_xform");
 
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
-
-fn run(exe: &str, args: &[&str], input: &[u8], dir: &Path) -> Output {
-    let out = crate::common::run_tool_with_input(exe, args, input, dir);
-    assert!(out.status.success(), "{exe} {args:?}: {}", text(&out));
-    out
-}
-
 /// Compiles `name.rad` (already in `dir`) to `name.oct`.
 fn oconv(dir: &Path, name: &str) {
-    let out = run(OCONV, &[&format!("{name}.rad")], b"", dir);
+    let out = run_ok(OCONV, &[&format!("{name}.rad")], b"", dir);
     std::fs::write(dir.join(format!("{name}.oct")), &out.stdout).unwrap();
 }
 
@@ -42,11 +33,11 @@ fn values(out: &Output) -> Vec<f64> {
 }
 
 fn rtrace(dir: &Path, args: &[&str], input: &str) -> Vec<f64> {
-    values(&run(RTRACE, args, input.as_bytes(), dir))
+    values(&run_ok(RTRACE, args, input.as_bytes(), dir))
 }
 
 fn genbox(dir: &Path, args: &[&str]) -> String {
-    String::from_utf8_lossy(&run(GENBOX, args, b"", dir).stdout).into_owned()
+    String::from_utf8_lossy(&run_ok(GENBOX, args, b"", dir).stdout).into_owned()
 }
 
 /// A closed grey room (1 m cube, inward walls) with a ceiling light panel and a block on
@@ -61,7 +52,7 @@ fn room(dir: &Path) -> String {
     let block = genbox(dir, &["grey", "block", ".3", ".3", ".3"]);
     std::fs::write(dir.join("block.rad"), block).unwrap();
     s += &String::from_utf8_lossy(
-        &run(XFORM, &["-t", ".2", ".5", "0", "block.rad"], b"", dir).stdout,
+        &run_ok(XFORM, &["-t", ".2", ".5", "0", "block.rad"], b"", dir).stdout,
     );
     s
 }
@@ -80,7 +71,7 @@ fn room_sensors(s: f64) -> String {
 }
 
 fn picture_values(dir: &Path, pic: &str) -> Vec<f64> {
-    let out = run(PVALUE, &["-h", "-H", "-d", "-b", pic], b"", dir);
+    let out = run_ok(PVALUE, &["-h", "-H", "-d", "-b", pic], b"", dir);
     values(&out)
 }
 
@@ -98,12 +89,12 @@ fn one_scene_at_scales_1e_minus_3_and_1e5_gives_the_same_values() {
     let mut pictures = Vec::new();
     let mut fluxes = Vec::new();
     for (name, s) in [("small", 1e-3), ("big", 1e5)] {
-        let scaled = run(XFORM, &["-s", &s.to_string(), "base.rad"], b"", d);
+        let scaled = run_ok(XFORM, &["-s", &s.to_string(), "base.rad"], b"", d);
         std::fs::write(d.join(format!("{name}.rad")), &scaled.stdout).unwrap();
         oconv(d, name);
         let oct = format!("{name}.oct");
         let map = format!("{name}.gpm");
-        run(MKPMAP, &["-apg", &map, "4k", "-n", "2", &oct], b"", d);
+        run_ok(MKPMAP, &["-apg", &map, "4k", "-n", "2", &oct], b"", d);
         let m = PhotonMap::open(d.join(&map), CacheOptions { budget_bytes: 0 }).unwrap();
         fluxes.push(m.header().average_flux_grey() * m.header().photon_count as f64);
         let gather = [
@@ -118,7 +109,7 @@ fn one_scene_at_scales_1e_minus_3_and_1e5_gives_the_same_values() {
             "-vu", "0", "0", "1", "-vh", "80", "-vv", "80", "-aa", "0", "-ab", "-1", "-ap", &map,
             "30", "-o", &pic, &oct,
         ];
-        run(RPICT, &args, b"", d);
+        run_ok(RPICT, &args, b"", d);
         pictures.push(picture_values(d, &pic));
     }
     // Same seed, same paths: what differs is rounding, where a path or gather ray grazes an
@@ -192,12 +183,12 @@ fn sources_from_1e_minus_6_to_1e9_in_one_scene() {
         );
         let t = x.to_string();
         scene += &String::from_utf8_lossy(
-            &run(XFORM, &["-t", &t, "0", "0", "walls.rad"], b"", d).stdout,
+            &run_ok(XFORM, &["-t", &t, "0", "0", "walls.rad"], b"", d).stdout,
         );
     }
     std::fs::write(d.join("rooms.rad"), scene).unwrap();
     oconv(d, "rooms");
-    run(
+    run_ok(
         MKPMAP,
         &[
             "-apg",
@@ -338,7 +329,7 @@ fn sources_from_1e_minus_6_to_1e9_in_one_scene() {
             &pic,
             "rooms.oct",
         ];
-        run(RPICT, &args, b"", d);
+        run_ok(RPICT, &args, b"", d);
         let v = picture_values(d, &pic);
         assert_eq!(v.len(), 256);
         // (The ceiling around the panel has no direct light: black at -ab 0.)
@@ -395,7 +386,7 @@ fn light_at_grazing_incidence() {
     // Photons: the direct map (first hits) over rings of the disc. Every emission hits the
     // disc or escapes; the stored flux in a ring has binomial noise over the E emitted
     // paths, relative sd sqrt((1-p)/(E p)); tolerance 3 sd.
-    run(
+    run_ok(
         MKPMAP,
         &["-apd", "d.pmap", "20k", "-n", "2", "graze.oct"],
         b"",
@@ -451,7 +442,7 @@ fn rays_starting_on_a_surface() {
     let x: f64 = 0.3;
     let r = (x * x + h * h).sqrt();
     let input = format!("{x} 0 0 {} 0 {}\n{x} 0 0 0 0 -1\n", -x / r, h / r);
-    let out = run(
+    let out = run_ok(
         RTRACE,
         &["-h", "-ovL", "-ab", "0", "on.oct"],
         input.as_bytes(),
@@ -465,7 +456,7 @@ fn rays_starting_on_a_surface() {
                 .collect()
         })
         .collect();
-    assert_eq!(rows.len(), 2, "{}", text(&out));
+    assert_eq!(rows.len(), 2, "{}", output_text(&out));
     assert!((rows[0][0] / l - 1.0).abs() < 1e-6, "up: {:?}", rows[0]);
     assert!((rows[0][3] - (r - a)).abs() < 1e-6, "up: {:?}", rows[0]);
     assert_eq!(&rows[1][..3], &[0.0, 0.0, 0.0], "down: {:?}", rows[1]);
@@ -500,7 +491,7 @@ fn all_photons_in_one_tiny_patch() {
     );
     std::fs::write(d.join("tiny.rad"), scene).unwrap();
     oconv(d, "tiny");
-    run(
+    run_ok(
         MKPMAP,
         &["-apg", "g.gpm", "5k", "-n", "2", "tiny.oct"],
         b"",
@@ -573,12 +564,12 @@ fn progress_reports_carry_the_photon_statistics() {
     let d = dir.path();
     std::fs::write(d.join("room.rad"), room(d)).unwrap();
     oconv(d, "room");
-    run(MKPMAP, &["-apg", "g.gpm", "2k", "room.oct"], b"", d);
+    run_ok(MKPMAP, &["-apg", "g.gpm", "2k", "room.oct"], b"", d);
     let args = [
         "-x", "16", "-y", "16", "-t", "0.000001", "-vp", ".5", ".02", ".5", "-vd", "0", "1", "0",
         "-vu", "0", "0", "1", "-ab", "-1", "-ap", "g.gpm", "20", "-o", "t.hdr", "room.oct",
     ];
-    let out = run(RPICT, &args, b"", d);
+    let out = run_ok(RPICT, &args, b"", d);
     let err = String::from_utf8_lossy(&out.stderr);
     let counts: Vec<u64> = err
         .lines()

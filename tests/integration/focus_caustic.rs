@@ -11,23 +11,12 @@
 //! of docs/pmapbench.md ("focus: bias compensation on the rims") come from
 //! `print_focus_table` (ignored; run with `--ignored --nocapture`).
 
+use crate::common::{output_text, run_ok};
 use radphoton_tools::bench::concentrator::Concentrator;
-use std::path::Path;
-use std::process::Output;
 
 const OCONV: &str = env!("CARGO_BIN_EXE_oconv");
 const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
 const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
-
-fn run(exe: &str, args: &[&str], input: &[u8], dir: &Path) -> Output {
-    let out = crate::common::run_tool_with_input(exe, args, input, dir);
-    assert!(out.status.success(), "{exe} {args:?}: {}", text(&out));
-    out
-}
 
 /// Receiver points: profiles across both rims (from 0.04 inside the plateau's edge to 0.02
 /// beyond the lit width, 0.004 apart) and the plateau's middle, on rows 0.06 apart (about
@@ -68,9 +57,9 @@ fn setup(photons: &str, seed: &str) -> Setup {
     let dir = tempfile::tempdir().unwrap();
     let c = Concentrator::standard();
     std::fs::write(dir.path().join("focus.rad"), c.rad()).unwrap();
-    let out = run(OCONV, &["focus.rad"], b"", dir.path());
+    let out = run_ok(OCONV, &["focus.rad"], b"", dir.path());
     std::fs::write(dir.path().join("focus.oct"), &out.stdout).unwrap();
-    run(
+    run_ok(
         MKPMAP,
         &[
             "-apr",
@@ -115,12 +104,12 @@ impl Setup {
             .iter()
             .map(|p| format!("{} {} {z} 0 0 -1\n", p[0], p[1]))
             .collect();
-        let out = run(RTRACE, &all, input.as_bytes(), self.dir.path());
+        let out = run_ok(RTRACE, &all, input.as_bytes(), self.dir.path());
         let v: Vec<f64> = String::from_utf8_lossy(&out.stdout)
             .lines()
             .filter_map(|l| l.split_whitespace().next()?.parse().ok())
             .collect();
-        assert_eq!(v.len(), self.points.len(), "{}", text(&out));
+        assert_eq!(v.len(), self.points.len(), "{}", output_text(&out));
         v
     }
 

@@ -2,6 +2,7 @@
 //! diffuse box against the Classic renderer, determinism, statistics, and the errors and
 //! warnings about the maps.
 
+use crate::common::output_text;
 use radphoton_storage::{CacheOptions, PhotonMap};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -13,10 +14,6 @@ const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
 const RPICT: &str = env!("CARGO_BIN_EXE_rpict");
 const PVALUE: &str = env!("CARGO_BIN_EXE_pvalue");
 const PMAPTOOL: &str = env!("CARGO_BIN_EXE_pmaptool");
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -30,7 +27,7 @@ fn octree(dir: &Path, name: &str, scene: &str) -> PathBuf {
     let rad = dir.join(format!("{name}.rad"));
     std::fs::write(&rad, scene).unwrap();
     let out = run(OCONV, &[rad.to_str().unwrap()], b"", dir);
-    assert!(out.status.success(), "oconv: {}", text(&out));
+    assert!(out.status.success(), "oconv: {}", output_text(&out));
     let oct = dir.join(format!("{name}.oct"));
     std::fs::write(&oct, &out.stdout).unwrap();
     oct
@@ -38,7 +35,11 @@ fn octree(dir: &Path, name: &str, scene: &str) -> PathBuf {
 
 fn mkpmap(dir: &Path, args: &[&str]) {
     let out = run(MKPMAP, args, b"", dir);
-    assert!(out.status.success(), "mkpmap {args:?}: {}", text(&out));
+    assert!(
+        out.status.success(),
+        "mkpmap {args:?}: {}",
+        output_text(&out)
+    );
 }
 
 /// Radius and reflectance of the furnace sphere, radius and radiance of its lamp.
@@ -79,7 +80,7 @@ fn sensors(n: usize) -> String {
 }
 
 fn values(out: &Output) -> Vec<f64> {
-    assert!(out.status.success(), "{}", text(out));
+    assert!(out.status.success(), "{}", output_text(out));
     String::from_utf8_lossy(&out.stdout)
         .lines()
         .filter_map(|l| l.split_whitespace().next()?.parse().ok())
@@ -260,7 +261,7 @@ fn final_gather_is_deterministic_across_threads_and_agrees_with_the_map() {
     };
     let one = run(RTRACE, &args("1"), input.as_bytes(), dir.path());
     let two = run(RTRACE, &args("2"), input.as_bytes(), dir.path());
-    assert!(one.status.success(), "{}", text(&one));
+    assert!(one.status.success(), "{}", output_text(&one));
     assert_eq!(one.stdout, two.stdout);
     // -t: the manual's statistics line for the global map.
     let err = stderr(&two);
@@ -297,7 +298,7 @@ fn compressed_maps_larger_than_the_cache_give_the_same_picture() {
         b"",
         dir.path(),
     );
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
     let input = sensors(200);
     let trace = |map: &str, cache: &str| {
         let a = [
@@ -319,7 +320,7 @@ fn compressed_maps_larger_than_the_cache_give_the_same_picture() {
             "furnace.oct",
         ];
         let o = run(RTRACE, &a, input.as_bytes(), dir.path());
-        assert!(o.status.success(), "{}", text(&o));
+        assert!(o.status.success(), "{}", output_text(&o));
         o
     };
     let raw = trace("g.gpm", "1m");
@@ -405,7 +406,7 @@ fn diffuse_box_picture_matches_the_classic_renderer() {
         a.extend_from_slice(extra);
         a.extend_from_slice(&["-o", out, "box.oct"]);
         let o = run(RPICT, &a, b"", dir.path());
-        assert!(o.status.success(), "rpict {a:?}: {}", text(&o));
+        assert!(o.status.success(), "rpict {a:?}: {}", output_text(&o));
         picture_values(dir.path(), out)
     };
     let photon = render(&["-ab", "1", "-ad", "64", "-ap", "box.gpm", "50"], "p.hdr");
@@ -486,12 +487,16 @@ fn map_errors_name_the_file_and_stop_before_rendering() {
         .unwrap();
     drop(oct);
     let o = trace(&["-ab", "-1", "-ap", "g.gpm", "50"]);
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
     assert!(
         stderr(&o).contains("newer than photon map g.gpm"),
         "{}",
         stderr(&o)
     );
     let o = trace(&["-w-", "-ab", "-1", "-ap", "g.gpm", "50"]);
-    assert!(o.status.success() && stderr(&o).is_empty(), "{}", text(&o));
+    assert!(
+        o.status.success() && stderr(&o).is_empty(),
+        "{}",
+        output_text(&o)
+    );
 }

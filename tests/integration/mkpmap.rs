@@ -1,16 +1,13 @@
 //! mkpmap on small scenes: targets, flux conservation, determinism, no-clobber, the
 //! material check, caustics, option errors.
 
+use crate::common::output_text;
 use radphoton_storage::{CacheOptions, MapKind, Photon, PhotonFlags, PhotonMap};
 use std::path::Path;
 use std::process::Output;
 
 const OCONV: &str = env!("CARGO_BIN_EXE_oconv");
 const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
 
 /// A closed cube [0,1]^3 of grey plastic with reflectance `rho` and a tiny downward light
 /// (0.01 m square, radiance 1000) just below the ceiling, plus `extra` scene text.
@@ -43,7 +40,7 @@ fn octree(dir: &Path, name: &str, scene: &str) -> std::path::PathBuf {
     let rad = dir.join(format!("{name}.rad"));
     std::fs::write(&rad, scene).unwrap();
     let out = crate::common::run_tool(OCONV, &[rad.to_str().unwrap()], dir);
-    assert!(out.status.success(), "oconv: {}", text(&out));
+    assert!(out.status.success(), "oconv: {}", output_text(&out));
     let oct = dir.join(format!("{name}.oct"));
     std::fs::write(&oct, &out.stdout).unwrap();
     oct
@@ -74,7 +71,7 @@ fn closed_box_meets_targets_and_conserves_flux() {
             "-apg", "g.gpm", "20k", "-apd", "d.dpm", "5k", "-apr", "7", "box.oct",
         ],
     );
-    assert!(out.status.success(), "mkpmap: {}", text(&out));
+    assert!(out.status.success(), "mkpmap: {}", output_text(&out));
     let _ = oct;
     let g = photons(&dir.path().join("g.gpm"));
     let d = photons(&dir.path().join("d.dpm"));
@@ -117,7 +114,7 @@ fn same_seed_gives_the_same_map_on_any_thread_count() {
             dir.path(),
             &["-n", n, "-apr", "3", "-apg", file, "5k", "box.oct"],
         );
-        assert!(out.status.success(), "mkpmap -n {n}: {}", text(&out));
+        assert!(out.status.success(), "mkpmap -n {n}: {}", output_text(&out));
     }
     let a = photons(&dir.path().join("a.gpm"));
     assert!(!a.is_empty());
@@ -125,7 +122,7 @@ fn same_seed_gives_the_same_map_on_any_thread_count() {
     assert_eq!(a, photons(&dir.path().join("c.gpm")));
     // Another seed gives other photons.
     let out = mkpmap(dir.path(), &["-apr", "4", "-apg", "d.gpm", "5k", "box.oct"]);
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(out.status.success(), "{}", output_text(&out));
     assert_ne!(a, photons(&dir.path().join("d.gpm")));
 }
 
@@ -136,13 +133,17 @@ fn existing_maps_are_kept_unless_fo_plus() {
     std::fs::write(dir.path().join("g.gpm"), b"precious").unwrap();
     let out = mkpmap(dir.path(), &["-apg", "g.gpm", "2k", "box.oct"]);
     assert!(!out.status.success());
-    assert!(text(&out).contains("exists"), "{}", text(&out));
+    assert!(
+        output_text(&out).contains("exists"),
+        "{}",
+        output_text(&out)
+    );
     assert_eq!(
         std::fs::read(dir.path().join("g.gpm")).unwrap(),
         b"precious"
     );
     let out = mkpmap(dir.path(), &["-fo+", "-apg", "g.gpm", "2k", "box.oct"]);
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(out.status.success(), "{}", output_text(&out));
     let map = PhotonMap::open(dir.path().join("g.gpm"), CacheOptions { budget_bytes: 0 }).unwrap();
     assert_eq!(map.header().kind, MapKind::Global);
 }
@@ -158,17 +159,25 @@ fn material_check_aborts_before_tracing() {
     octree(dir.path(), "mirrors", &mirrors);
     let out = mkpmap(dir.path(), &["-apg", "g.gpm", "1k", "mirrors.oct"]);
     assert!(!out.status.success());
-    assert!(text(&out).contains("diffuse component"), "{}", text(&out));
+    assert!(
+        output_text(&out).contains("diffuse component"),
+        "{}",
+        output_text(&out)
+    );
     assert!(!dir.path().join("g.gpm").exists());
     // Only diffuse: no caustic path can start.
     octree(dir.path(), "box", &box_scene(0.5, ""));
     let out = mkpmap(dir.path(), &["-apc", "c.cpm", "1k", "box.oct"]);
     assert!(!out.status.success());
-    assert!(text(&out).contains("specular component"), "{}", text(&out));
+    assert!(
+        output_text(&out).contains("specular component"),
+        "{}",
+        output_text(&out)
+    );
     // Volume photons need mist.
     let out = mkpmap(dir.path(), &["-apv", "v.vpm", "1k", "box.oct"]);
     assert!(!out.status.success());
-    assert!(text(&out).contains("mist"), "{}", text(&out));
+    assert!(output_text(&out).contains("mist"), "{}", output_text(&out));
     assert!(!dir.path().join("c.cpm").exists() && !dir.path().join("v.vpm").exists());
 }
 
@@ -186,7 +195,11 @@ fn a_light_that_sees_nothing_ends_after_the_prepasses() {
         &["-apM", "2", "-apg", "g.gpm", "1k", "open.oct"],
     );
     assert!(!out.status.success());
-    assert!(text(&out).contains("after 2 prepass"), "{}", text(&out));
+    assert!(
+        output_text(&out).contains("after 2 prepass"),
+        "{}",
+        output_text(&out)
+    );
 }
 
 #[test]
@@ -223,7 +236,7 @@ fn caustic_photons_land_where_the_mirror_sends_them() {
         dir.path(),
         &["-apg", "g.gpm", "5k", "-apc", "c.cpm", "3k", "mirror.oct"],
     );
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(out.status.success(), "{}", output_text(&out));
     let c = photons(&dir.path().join("c.cpm"));
     let g = photons(&dir.path().join("g.gpm"));
     assert!((c.len() as f64 / 3000.0 - 1.0).abs() <= 0.10, "{}", c.len());
@@ -258,7 +271,11 @@ fn malformed_options_are_errors() {
     ] {
         let out = mkpmap(dir.path(), args);
         assert!(!out.status.success(), "{args:?}");
-        assert!(text(&out).contains(want), "{args:?}: {}", text(&out));
+        assert!(
+            output_text(&out).contains(want),
+            "{args:?}: {}",
+            output_text(&out)
+        );
     }
 }
 
@@ -267,7 +284,7 @@ fn defaults_list_radiance_options() {
     let dir = tempfile::tempdir().unwrap();
     let out = mkpmap(dir.path(), &["-defaults"]);
     assert!(out.status.success());
-    let t = text(&out);
+    let t = output_text(&out);
     for want in [
         "-apD 0.250000",
         "-apM 4",
@@ -290,7 +307,7 @@ fn apd_fraction_and_apd_file_are_told_apart() {
             "-apd", "0.5", "-apd", "d.dpm", "2k", "-apg", "g.gpm", "2k", "box.oct",
         ],
     );
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(out.status.success(), "{}", output_text(&out));
     let map = PhotonMap::open(dir.path().join("d.dpm"), CacheOptions { budget_bytes: 0 }).unwrap();
     assert_eq!(map.header().kind, MapKind::Direct);
 }
@@ -303,7 +320,7 @@ fn precomputed_global_map_holds_irradiance() {
         dir.path(),
         &["-apP", "0.2", "-app", "p.gpm", "10k", "50", "box.oct"],
     );
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(out.status.success(), "{}", output_text(&out));
     let map = PhotonMap::open(dir.path().join("p.gpm"), CacheOptions { budget_bytes: 0 }).unwrap();
     assert_eq!(map.header().kind, MapKind::PrecomputedGlobal);
     // A fifth of ~10k photons is kept (binomial: 2000 +- 40; 10 % for the target's own 10 %).
@@ -339,7 +356,7 @@ fn distant_sources_emit_through_ports() {
         dir.path(),
         &["-apo-", "skylight", "-apd", "d.dpm", "4k", "room.oct"],
     );
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(out.status.success(), "{}", output_text(&out));
     let d = photons(&dir.path().join("d.dpm"));
     // Every direct photon is inside the room (a scene-wide disc would light its outside).
     assert!(d
@@ -362,7 +379,11 @@ fn distant_sources_emit_through_ports() {
         &["-apo", "nothing", "-apg", "g.gpm", "1k", "room.oct"],
     );
     assert!(!out.status.success());
-    assert!(text(&out).contains("used by no surface"), "{}", text(&out));
+    assert!(
+        output_text(&out).contains("used by no surface"),
+        "{}",
+        output_text(&out)
+    );
 }
 
 #[test]
@@ -377,11 +398,11 @@ fn regions_filters_and_progress_reports() {
             "box.oct",
         ],
     );
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(out.status.success(), "{}", output_text(&out));
     let f = photons(&dir.path().join("f.gpm"));
     assert!(!f.is_empty() && f.iter().all(|p| p.pos[2] <= 0.0101));
     // The manual's report line (section 3.4).
-    let t = text(&out);
+    let t = output_text(&out);
     assert!(
         t.lines().any(|l| l.contains(" emitted, ")
             && l.contains(" stored, ")
@@ -395,5 +416,9 @@ fn regions_filters_and_progress_reports() {
         &["-apM", "2", "-ae", "grey", "-apg", "e.gpm", "1k", "box.oct"],
     );
     assert!(!out.status.success());
-    assert!(text(&out).contains("no global photons"), "{}", text(&out));
+    assert!(
+        output_text(&out).contains("no global photons"),
+        "{}",
+        output_text(&out)
+    );
 }

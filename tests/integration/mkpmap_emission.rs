@@ -3,6 +3,7 @@
 //! and antimatter ports, a glow's radius, a patterned local light, and Ctrl-C leaving
 //! nothing behind.
 
+use crate::common::output_text;
 use radphoton_storage::{CacheOptions, Photon, PhotonMap};
 use std::f64::consts::PI;
 use std::path::Path;
@@ -12,21 +13,21 @@ const OCONV: &str = env!("CARGO_BIN_EXE_oconv");
 const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
 const GENSKY: &str = env!("CARGO_BIN_EXE_gensky");
 
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
-
 fn octree(dir: &Path, name: &str, scene: &str) {
     let rad = dir.join(format!("{name}.rad"));
     std::fs::write(&rad, scene).unwrap();
     let out = crate::common::run_tool(OCONV, &[rad.to_str().unwrap()], dir);
-    assert!(out.status.success(), "oconv: {}", text(&out));
+    assert!(out.status.success(), "oconv: {}", output_text(&out));
     std::fs::write(dir.join(format!("{name}.oct")), &out.stdout).unwrap();
 }
 
 fn mkpmap(dir: &Path, args: &[&str]) -> Output {
     let out = crate::common::run_tool(MKPMAP, args, dir);
-    assert!(out.status.success(), "mkpmap {args:?}: {}", text(&out));
+    assert!(
+        out.status.success(),
+        "mkpmap {args:?}: {}",
+        output_text(&out)
+    );
     out
 }
 
@@ -103,7 +104,7 @@ fn gensky_overcast_sky_irradiance_through_mkpmap() {
         &["3", "21", "12", "-c", "-a", "40", "-o", "0", "-m", "0"],
         dir.path(),
     );
-    assert!(sky.status.success(), "{}", text(&sky));
+    assert!(sky.status.success(), "{}", output_text(&sky));
     let sky = String::from_utf8(sky.stdout).unwrap();
     let args: Vec<f64> = sky
         .lines()
@@ -391,8 +392,12 @@ fn ctrl_c_stops_mkpmap_and_leaves_no_files() {
         .unwrap();
     assert!(kill.success());
     let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130), "{}", text(&out));
-    assert!(text(&out).contains("interrupted"), "{}", text(&out));
+    assert_eq!(out.status.code(), Some(130), "{}", output_text(&out));
+    assert!(
+        output_text(&out).contains("interrupted"),
+        "{}",
+        output_text(&out)
+    );
     let after: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -408,7 +413,7 @@ fn no_progress_bar_when_stderr_is_not_a_terminal() {
         dir.path(),
         &["-t", "0.01", "-apd", "d.dpm", "2k", "sky.oct"],
     );
-    let t = text(&out);
+    let t = output_text(&out);
     assert!(t.contains(" emitted, "), "{t}");
     assert!(!t.contains('\r') && !t.contains("\x1b["), "{t:?}");
 }
@@ -437,7 +442,7 @@ fn a_progress_bar_on_a_terminal() {
         .current_dir(dir.path())
         .output()
         .unwrap();
-    let t = text(&out);
+    let t = output_text(&out);
     assert!(out.status.success(), "{t}");
     assert!(t.contains("\r[") && t.contains("% pass 1: "), "{t:?}");
     assert!(dir.path().join("d.dpm").exists());

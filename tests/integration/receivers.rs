@@ -3,6 +3,7 @@
 //! against the Monte Carlo renderer; without the receiver the estimate is low, as the man
 //! page warns. Rendering sees through the receiver.
 
+use crate::common::output_text;
 use crate::common::{inward_box, run_tool_with_input, scene_octree};
 use std::path::Path;
 use std::process::Output;
@@ -12,10 +13,6 @@ const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
 
 /// Reflectance of the room's surfaces.
 const RHO: f64 = 0.4;
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
 
 /// A closed 2 m cube of grey plastic (faces inward), a lamp under the ceiling, and (with
 /// `sensor`) an antimatter receiver plane at workplane height 0.8 facing up.
@@ -45,7 +42,7 @@ fn mean_irradiance(dir: &Path, args: &[&str], input: &str) -> f64 {
     a.extend_from_slice(args);
     a.push("scene.oct");
     let o = run_tool_with_input(RTRACE, &a, input.as_bytes(), dir);
-    assert!(o.status.success(), "rtrace {a:?}: {}", text(&o));
+    assert!(o.status.success(), "rtrace {a:?}: {}", output_text(&o));
     let v: Vec<f64> = String::from_utf8_lossy(&o.stdout)
         .split_whitespace()
         .map(|w| w.parse::<f64>().unwrap())
@@ -67,9 +64,9 @@ fn workplane_receiver_matches_monte_carlo_and_is_needed() {
         with.path(),
         &["-apg", "g.pm", "50k", "-aps", "sensor", "scene.oct"],
     );
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
     let o = mkpmap(without.path(), &["-apg", "g.pm", "50k", "scene.oct"]);
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
     // Direct light is sampled the same way in every run; the photons supply the rest.
     let direct = mean_irradiance(with.path(), &["-ab", "0"], &points);
     let classic = mean_irradiance(
@@ -128,7 +125,7 @@ fn rendering_sees_through_the_receiver() {
             floor.as_bytes(),
             d,
         );
-        assert!(o.status.success(), "{}", text(&o));
+        assert!(o.status.success(), "{}", output_text(&o));
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     assert_eq!(run(with.path()), run(without.path()));
@@ -139,28 +136,28 @@ fn receivers_must_be_antimatter_and_exist_and_can_come_from_a_file() {
     let (dir, _) = scene_octree(&room(true));
     let d = dir.path();
     let o = mkpmap(d, &["-apg", "g.pm", "2k", "-aps", "grey", "scene.oct"]);
-    assert!(!o.status.success(), "{}", text(&o));
+    assert!(!o.status.success(), "{}", output_text(&o));
     assert!(
-        text(&o).contains("grey") && text(&o).contains("not antimatter"),
+        output_text(&o).contains("grey") && output_text(&o).contains("not antimatter"),
         "{}",
-        text(&o)
+        output_text(&o)
     );
     let o = mkpmap(d, &["-apg", "g.pm", "2k", "-aps", "nosuch", "scene.oct"]);
-    assert!(!o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("nosuch"), "{}", text(&o));
+    assert!(!o.status.success(), "{}", output_text(&o));
+    assert!(output_text(&o).contains("nosuch"), "{}", output_text(&o));
     std::fs::write(d.join("sensors.txt"), "sensor\n").unwrap();
     let o = mkpmap(
         d,
         &["-apg", "g.pm", "2k", "-apS", "sensors.txt", "scene.oct"],
     );
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
     let o = mkpmap(
         d,
         &["-apg", "h.pm", "2k", "-apS", "missing.txt", "scene.oct"],
     );
     assert!(
-        !o.status.success() && text(&o).contains("missing.txt"),
+        !o.status.success() && output_text(&o).contains("missing.txt"),
         "{}",
-        text(&o)
+        output_text(&o)
     );
 }

@@ -3,6 +3,7 @@
 use std::path::Path;
 use std::process::Output;
 
+use crate::common::output_text;
 use radphoton_storage::{
     BuildOptions, CacheOptions, Compression, MapBuilder, MapKind, Neighbours, Photon, PhotonMap,
 };
@@ -12,10 +13,6 @@ const PMAPTOOL: &str = env!("CARGO_BIN_EXE_pmaptool");
 
 fn run(exe: &str, args: &[&str], dir: &Path) -> Output {
     crate::common::run_tool(exe, args, dir)
-}
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
 }
 
 /// A grid of `n` photons of flux `flux`, offset by `shift` so two maps differ.
@@ -69,7 +66,7 @@ fn pmapinfo_reports_and_verifies() {
         assert_eq!(mode(&map), mode(&plain));
     }
     let o = run(PMAPINFO, &["c.cpm"], dir.path());
-    let t = text(&o);
+    let t = output_text(&o);
     assert!(o.status.success(), "{t}");
     for want in [
         "c.cpm:",
@@ -87,9 +84,10 @@ fn pmapinfo_reports_and_verifies() {
     }
     let o = run(PMAPINFO, &["--verify", "c.cpm"], dir.path());
     assert!(
-        o.status.success() && text(&o).contains("Verified:          11 blocks, 2000 photons"),
+        o.status.success()
+            && output_text(&o).contains("Verified:          11 blocks, 2000 photons"),
         "{}",
-        text(&o)
+        output_text(&o)
     );
 
     // A flipped byte in the last block: plain pmapinfo still reads the header, --verify fails.
@@ -100,7 +98,7 @@ fn pmapinfo_reports_and_verifies() {
     assert!(run(PMAPINFO, &["c.cpm"], dir.path()).status.success());
     let o = run(PMAPINFO, &["--verify", "c.cpm"], dir.path());
     assert!(!o.status.success());
-    let t = text(&o);
+    let t = output_text(&o);
     assert!(
         t.contains("c.cpm: checksum mismatch in block 10; the file is corrupt"),
         "{t}"
@@ -111,9 +109,9 @@ fn pmapinfo_reports_and_verifies() {
     let o = run(PMAPINFO, &["nothere.gpm"], dir.path());
     assert!(!o.status.success());
     assert!(
-        text(&o).contains("nothere.gpm: cannot open photon map"),
+        output_text(&o).contains("nothere.gpm: cannot open photon map"),
         "{}",
-        text(&o)
+        output_text(&o)
     );
 }
 
@@ -127,7 +125,7 @@ fn pmaptool_reencodes_and_merges() {
         &["reencode", "--zstd", "9", "a.cpm", "a9.cpm"],
         dir.path(),
     );
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
     let raw = PhotonMap::open(&a, CacheOptions::default()).unwrap();
     let z = PhotonMap::open(dir.path().join("a9.cpm"), CacheOptions::default()).unwrap();
     assert_eq!(
@@ -163,14 +161,14 @@ fn pmaptool_reencodes_and_merges() {
         &["reencode", "--raw", "a9.cpm", "back.cpm"],
         dir.path(),
     );
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
 
     // Merge a 3000-photon map of flux 0.25 with a 1000-photon map of flux 1.0: weights
     // 3/4 and 1/4, so fluxes become 0.1875 and 0.25 and the mean is 0.203125 (exact in RGBE).
     let b = dir.path().join("b.cpm");
     make_map(&b, 1000, 1.0, 5.0, Compression::Raw);
     let o = run(PMAPTOOL, &["merge", "m.cpm", "a.cpm", "b.cpm"], dir.path());
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", output_text(&o));
     let m = PhotonMap::open(dir.path().join("m.cpm"), CacheOptions::default()).unwrap();
     assert_eq!(m.len(), 4000);
     assert_eq!(m.header().command_line, "pmaptool merge m.cpm a.cpm b.cpm");
@@ -189,9 +187,9 @@ fn pmaptool_reencodes_and_merges() {
     let o = run(PMAPTOOL, &["merge", "x.pm", "a.cpm", "g.gpm"], dir.path());
     assert!(!o.status.success());
     assert!(
-        text(&o).contains("g.gpm is a global map but a.cpm is a caustic map"),
+        output_text(&o).contains("g.gpm is a global map but a.cpm is a caustic map"),
         "{}",
-        text(&o)
+        output_text(&o)
     );
     assert!(!dir.path().join("x.pm").exists());
 }
