@@ -54,14 +54,7 @@ fn trace(scene: &str, opts: &[&str], rays: &str) -> Vec<[f64; 3]> {
         "rtrace {args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = String::from_utf8_lossy(&out.stdout);
-    text.lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let v: Vec<f64> = l.split_whitespace().map(|w| w.parse().unwrap()).collect();
-            [v[0], v[1], v[2]]
-        })
-        .collect()
+    crate::common::rgb_values(&out)
 }
 
 /// Looking straight down at the floor.

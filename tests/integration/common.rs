@@ -120,3 +120,17 @@ pub fn run_ok(exe: &str, args: &[&str], input: &[u8], dir: &std::path::Path) -> 
     );
     out
 }
+
+/// The numbers of a program's ASCII output (rtrace's values), one vector per non-empty line.
+pub fn numbers(out: &Output) -> Vec<Vec<f64>> {
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
+        .collect()
+}
+
+/// The first three numbers of every output line: rtrace's colour values.
+pub fn rgb_values(out: &Output) -> Vec<[f64; 3]> {
+    numbers(out).iter().map(|v| [v[0], v[1], v[2]]).collect()
+}

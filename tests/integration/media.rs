@@ -52,14 +52,7 @@ fn rtrace(args: &[&str], input: &str, dir: &Path) -> Vec<[f64; 3]> {
         "rtrace: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            [v[0], v[1], v[2]]
-        })
-        .collect()
+    crate::common::rgb_values(&out)
 }
 
 /// A glow of radiance 1 at z = -10 behind a non-scattering mist slab 2 thick (z -1..1).

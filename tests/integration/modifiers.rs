@@ -65,11 +65,7 @@ fn rtrace_in(d: &Path, args: &[&str], rays: &[[f64; 6]]) -> Vec<Vec<f64>> {
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "rtrace failed: {err}");
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
-        .collect()
+    crate::common::numbers(&out)
 }
 
 /// A ray straight down onto the floor at (x, y).

@@ -52,11 +52,7 @@ fn trace(scene: &str, opts: &[&str], rays: &str) -> Vec<f64> {
         "rtrace {args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
-        .collect()
+    crate::common::numbers(&out).iter().map(|v| v[0]).collect()
 }
 
 /// Irradiance sensors on the floor facing up at these x (y = 0).

@@ -22,14 +22,7 @@ fn run(exe: &str, args: &[&str], input: &[u8], dir: &Path) -> Output {
     out
 }
 
-/// The numbers of rtrace's ASCII output, one vector per line.
-fn numbers(out: &Output) -> Vec<Vec<f64>> {
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
-        .collect()
-}
+use crate::common::numbers;
 
 fn close(got: f64, want: f64, rel: f64, what: &str) {
     assert!(

@@ -66,11 +66,7 @@ fn trace(dir: &Path, scene: &str, raypath: Option<&str>, points: &[[f64; 2]]) ->
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "rtrace failed: {err}");
     assert!(!err.contains("warning"), "unexpected warning: {err}");
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
-        .collect()
+    crate::common::numbers(&out)
 }
 
 fn assert_rgb(got: &[f64], want: [f64; 3], what: &str) {

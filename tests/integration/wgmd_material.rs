@@ -36,14 +36,7 @@ fn trace(materials: &str, rays: &str) -> Vec<[f64; 3]> {
         "rtrace: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let v: Vec<f64> = l.split_whitespace().map(|w| w.parse().unwrap()).collect();
-            [v[0], v[1], v[2]]
-        })
-        .collect()
+    crate::common::rgb_values(&out)
 }
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
@@ -243,14 +236,7 @@ fn bsdf_frame_plasfunc_reproduces_plastic2() {
         let out = run_tool_with_input(RTRACE, &args, rays.as_bytes(), dir.path());
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success() && err.is_empty(), "rtrace: {err}");
-        String::from_utf8_lossy(&out.stdout)
-            .lines()
-            .filter(|l| !l.trim().is_empty())
-            .map(|l| {
-                let v: Vec<f64> = l.split_whitespace().map(|w| w.parse().unwrap()).collect();
-                [v[0], v[1], v[2]]
-            })
-            .collect::<Vec<_>>()
+        crate::common::rgb_values(&out)
     };
     let f = run(plasfunc);
     let p = run(plastic2);
