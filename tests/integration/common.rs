@@ -134,3 +134,26 @@ pub fn numbers(out: &Output) -> Vec<Vec<f64>> {
 pub fn rgb_values(out: &Output) -> Vec<[f64; 3]> {
     numbers(out).iter().map(|v| [v[0], v[1], v[2]]).collect()
 }
+
+/// The bandwidths the analytic caustic tests' printed tables compare (label, `-ap` bandwidth
+/// arguments after the map): fixed k, then bias compensation between a minimum and maximum.
+pub const CAUSTIC_TABLE_RUNS: [(&str, &[&str]); 8] = [
+    ("fixed 10", &["10"]),
+    ("fixed 20", &["20"]),
+    ("fixed 50", &["50"]),
+    ("fixed 100", &["100"]),
+    ("fixed 200", &["200"]),
+    ("compensated 10..100", &["10", "100"]),
+    ("compensated 20..200", &["20", "200"]),
+    ("compensated 10..400", &["10", "400"]),
+];
+
+/// Prints the markdown table of docs/gather-bias.md and docs/pmapbench.md: the mean rim and
+/// whole-profile RMS errors (`sums`, fractions) of each run.
+pub fn print_caustic_table(runs: &[(&str, &[&str])], sums: &[(f64, f64)]) {
+    println!("| -ap c.cpm ... | rim RMS error | profile RMS error |");
+    println!("|---|---|---|");
+    for ((label, _), (r, a)) in runs.iter().zip(sums) {
+        println!("| {label} | {:.1} % | {:.1} % |", 100.0 * r, 100.0 * a);
+    }
+}

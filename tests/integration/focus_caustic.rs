@@ -212,16 +212,7 @@ fn bias_compensation_follows_the_focusing_caustic() {
 #[test]
 #[ignore]
 fn print_focus_table() {
-    let runs: [(&str, &[&str]); 8] = [
-        ("fixed 10", &["10"]),
-        ("fixed 20", &["20"]),
-        ("fixed 50", &["50"]),
-        ("fixed 100", &["100"]),
-        ("fixed 200", &["200"]),
-        ("compensated 10..100", &["10", "100"]),
-        ("compensated 20..200", &["20", "200"]),
-        ("compensated 10..400", &["10", "400"]),
-    ];
+    let runs = crate::common::CAUSTIC_TABLE_RUNS;
     let seeds = ["1", "2", "3", "4", "5", "6", "7", "8"];
     let mut sums = vec![(0.0, 0.0); runs.len()];
     for seed in seeds {
@@ -246,9 +237,5 @@ fn print_focus_table() {
             sums[i].1 += a / seeds.len() as f64;
         }
     }
-    println!("| -ap c.cpm ... | rim RMS error | profile RMS error |");
-    println!("|---|---|---|");
-    for ((label, _), (r, a)) in runs.iter().zip(sums) {
-        println!("| {label} | {:.1} % | {:.1} % |", 100.0 * r, 100.0 * a);
-    }
+    crate::common::print_caustic_table(&runs, &sums);
 }
