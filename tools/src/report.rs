@@ -23,3 +23,19 @@ pub fn run(program: &str, body: impl FnOnce() -> anyhow::Result<()>) -> ExitCode
 pub fn warn(program: &str, message: impl std::fmt::Display) {
     eprintln!("{program}: warning - {message}");
 }
+
+/// A reader that stops early (`pvalue | head`) is not an error, as with RADIANCE: a body's
+/// broken-pipe error becomes success.
+pub fn quiet_broken_pipe(r: anyhow::Result<()>) -> anyhow::Result<()> {
+    match r {
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
+            Ok(())
+        }
+        r => r,
+    }
+}

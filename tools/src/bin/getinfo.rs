@@ -18,7 +18,7 @@ enum Show {
 }
 
 fn main() -> std::process::ExitCode {
-    report::run("getinfo", || quiet_broken_pipe(body()))
+    report::run("getinfo", || report::quiet_broken_pipe(body()))
 }
 
 fn body() -> Result<()> {
@@ -52,21 +52,6 @@ fn body() -> Result<()> {
         }
         out.flush()?;
         Ok(())
-    }
-}
-
-/// A reader that stops early (`pvalue | head`) is not an error, as with RADIANCE.
-fn quiet_broken_pipe(r: Result<()>) -> Result<()> {
-    match r {
-        Err(e)
-            if e.chain().any(|c| {
-                c.downcast_ref::<io::Error>()
-                    .is_some_and(|io| io.kind() == io::ErrorKind::BrokenPipe)
-            }) =>
-        {
-            Ok(())
-        }
-        r => r,
     }
 }
 

@@ -75,27 +75,12 @@ fn main() -> std::process::ExitCode {
             None => Box::new(BufReader::new(io::stdin().lock())),
         };
         let name = o.input.clone().unwrap_or_else(|| "<stdin>".into());
-        quiet_broken_pipe(if o.reverse {
+        report::quiet_broken_pipe(if o.reverse {
             values_to_picture(input, &name, &o)
         } else {
             picture_to_values(input, &name, &o)
         })
     })
-}
-
-/// A reader that stops early (`pvalue | head`) is not an error, as with RADIANCE.
-fn quiet_broken_pipe(r: Result<()>) -> Result<()> {
-    match r {
-        Err(e)
-            if e.chain().any(|c| {
-                c.downcast_ref::<io::Error>()
-                    .is_some_and(|io| io.kind() == io::ErrorKind::BrokenPipe)
-            }) =>
-        {
-            Ok(())
-        }
-        r => r,
-    }
 }
 
 fn parse_args(args: &[String]) -> Result<Options> {
