@@ -439,7 +439,7 @@ pub fn reflect_source(src: &LightSource, m: &RelayMirror) -> Option<LightSource>
             return None;
         }
     }
-    let shape = reflect_shape(&src.shape, m)?;
+    let shape = image_shape(&src.shape, m)?;
     let mut emitter = src.emitter;
     if let EmitterKind::Spot(spot) = &mut emitter.kind {
         spot.aim = m.reflect_dir(spot.aim).normalize();
@@ -477,22 +477,66 @@ fn shape_disc(shape: &SourceShape) -> (DVec3, f64) {
     }
 }
 
-fn reflect_shape(shape: &SourceShape, m: &RelayMirror) -> Option<SourceShape> {
+/// How a relay maps a source onto its image: a mirror's reflection or a prism's affine
+/// projection. One [`image_shape`] serves both, so the two kinds of virtual source are
+/// built the same way.
+trait SourceImage {
+    fn point(&self, p: DVec3) -> DVec3;
+    /// The image of a unit direction, `None` when it degenerates.
+    fn direction(&self, v: DVec3) -> Option<DVec3>;
+    /// The image's length of a segment `length` long along unit `axis`.
+    fn length_along(&self, axis: DVec3, length: f64) -> f64;
+    /// True when the map mirrors space (a polygon's winding must be reversed again).
+    fn mirrors(&self) -> bool;
+}
+
+impl SourceImage for RelayMirror {
+    fn point(&self, p: DVec3) -> DVec3 {
+        self.reflect_point(p)
+    }
+    fn direction(&self, v: DVec3) -> Option<DVec3> {
+        Some(self.reflect_dir(v).normalize())
+    }
+    fn length_along(&self, _axis: DVec3, length: f64) -> f64 {
+        length
+    }
+    fn mirrors(&self) -> bool {
+        true
+    }
+}
+
+/// Points through the projection, directions through its linear part.
+impl SourceImage for DAffine3 {
+    fn point(&self, p: DVec3) -> DVec3 {
+        self.transform_point3(p)
+    }
+    fn direction(&self, v: DVec3) -> Option<DVec3> {
+        let w = self.transform_vector3(v).normalize_or_zero();
+        (w != DVec3::ZERO).then_some(w)
+    }
+    fn length_along(&self, axis: DVec3, length: f64) -> f64 {
+        self.transform_vector3(axis * length).length()
+    }
+    fn mirrors(&self) -> bool {
+        self.matrix3.determinant() < 0.0
+    }
+}
+
+/// A source shape's image (sizes kept as RADIANCE keeps a source's radius).
+fn image_shape(shape: &SourceShape, map: &impl SourceImage) -> Option<SourceShape> {
     Some(match shape {
         SourceShape::Polygon { polygon, .. } => {
-            // Reflection reverses the winding; reversing the order again keeps the image's
-            // front facing where the reflected light goes.
-            let points: Vec<DVec3> = polygon
-                .vertices
-                .iter()
-                .rev()
-                .map(|p| m.reflect_point(*p))
-                .collect();
+            let mut points: Vec<DVec3> = polygon.vertices.iter().map(|p| map.point(*p)).collect();
+            // A mirroring map reverses the winding: reversing it again keeps the image's
+            // front facing where the relayed light goes.
+            if map.mirrors() {
+                points.reverse();
+            }
             let mut w = Warnings::default();
             SourceShape::polygon(Polygon::new(Vertices::new(points), &mut w).ok()?)
         }
         SourceShape::Sphere { centre, radius } => SourceShape::Sphere {
-            centre: m.reflect_point(*centre),
+            centre: map.point(*centre),
             radius: *radius,
         },
         SourceShape::Ring {
@@ -501,8 +545,8 @@ fn reflect_shape(shape: &SourceShape, m: &RelayMirror) -> Option<SourceShape> {
             inner,
             outer,
         } => SourceShape::Ring {
-            centre: m.reflect_point(*centre),
-            normal: m.reflect_dir(*normal).normalize(),
+            centre: map.point(*centre),
+            normal: map.direction(*normal)?,
             inner: *inner,
             outer: *outer,
         },
@@ -513,9 +557,9 @@ fn reflect_shape(shape: &SourceShape, m: &RelayMirror) -> Option<SourceShape> {
             radius,
             inward,
         } => SourceShape::Cylinder {
-            base: m.reflect_point(*base),
-            axis: m.reflect_dir(*axis).normalize(),
-            length: *length,
+            base: map.point(*base),
+            axis: map.direction(*axis)?,
+            length: map.length_along(*axis, *length),
             radius: *radius,
             inward: *inward,
         },
@@ -524,7 +568,7 @@ fn reflect_shape(shape: &SourceShape, m: &RelayMirror) -> Option<SourceShape> {
             half_angle,
             solid_angle,
         } => SourceShape::Distant {
-            direction: m.reflect_dir(*direction).normalize(),
+            direction: map.direction(*direction)?,
             half_angle: *half_angle,
             solid_angle: *solid_angle,
         },
@@ -566,7 +610,7 @@ pub fn project_source(src: &LightSource, m: &RelayMirror, r: &RelayPrism) -> Opt
             return None;
         }
     }
-    let shape = transform_shape(&src.shape, &pm)?;
+    let shape = image_shape(&src.shape, &pm)?;
     let mut emitter = src.emitter;
     if let EmitterKind::Spot(spot) = &mut emitter.kind {
         spot.aim = pm.transform_vector3(spot.aim).normalize_or_zero();
@@ -581,71 +625,6 @@ pub fn project_source(src: &LightSource, m: &RelayMirror, r: &RelayPrism) -> Opt
         emitter,
         shape,
         spot_mean_cosine: src.spot_mean_cosine,
-    })
-}
-
-/// A source shape under an affine projection (points through it, directions through its
-/// linear part, sizes kept as RADIANCE keeps a source's radius).
-fn transform_shape(shape: &SourceShape, pm: &DAffine3) -> Option<SourceShape> {
-    let dir = |v: DVec3| {
-        let w = pm.transform_vector3(v).normalize_or_zero();
-        (w != DVec3::ZERO).then_some(w)
-    };
-    Some(match shape {
-        SourceShape::Polygon { polygon, .. } => {
-            let mut points: Vec<DVec3> = polygon
-                .vertices
-                .iter()
-                .map(|p| pm.transform_point3(*p))
-                .collect();
-            // A mirroring projection reverses the winding: reversing it again keeps the
-            // image's front facing where the relayed light goes.
-            if pm.matrix3.determinant() < 0.0 {
-                points.reverse();
-            }
-            let mut w = Warnings::default();
-            SourceShape::polygon(Polygon::new(Vertices::new(points), &mut w).ok()?)
-        }
-        SourceShape::Sphere { centre, radius } => SourceShape::Sphere {
-            centre: pm.transform_point3(*centre),
-            radius: *radius,
-        },
-        SourceShape::Ring {
-            centre,
-            normal,
-            inner,
-            outer,
-        } => SourceShape::Ring {
-            centre: pm.transform_point3(*centre),
-            normal: dir(*normal)?,
-            inner: *inner,
-            outer: *outer,
-        },
-        SourceShape::Cylinder {
-            base,
-            axis,
-            length,
-            radius,
-            inward,
-        } => {
-            let a = pm.transform_vector3(*axis * *length);
-            SourceShape::Cylinder {
-                base: pm.transform_point3(*base),
-                axis: dir(*axis)?,
-                length: a.length(),
-                radius: *radius,
-                inward: *inward,
-            }
-        }
-        SourceShape::Distant {
-            direction,
-            half_angle,
-            solid_angle,
-        } => SourceShape::Distant {
-            direction: dir(*direction)?,
-            half_angle: *half_angle,
-            solid_angle: *solid_angle,
-        },
     })
 }
 
