@@ -15,7 +15,9 @@
 # the relative RMS and mean ratio against a high-quality RADIANCE reference, both after
 # `pfilt -1 -r 1` to a quarter of the size, as the peer suite compares), and
 # work-dir/results.tsv. The references (RADIANCE -ad 1024 -as 256 -aa .08 -ar 128 at half
-# size) are kept in the work folder and reused by later runs.
+# size; for the photon anchor also radphoton's own, made the same way, since the two
+# programs split the caustic differently) are kept in the work folder and reused by later
+# runs.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/.." && pwd)"
@@ -38,7 +40,7 @@ TIME=/usr/bin/time
 if [ "${QUICK:-0}" = 1 ]; then RES=128; PHOTONS=100k; else RES=512; PHOTONS=1m; fi
 cd "$out"
 tsv="$out/results.tsv"
-printf 'run\tprogram\twall_s\tuser_s\tsys_s\trss_mib\trel_rms\tmean_ratio\tnote\n' > "$tsv"
+printf 'run\tprogram\twall_s\tuser_s\tsys_s\trss_mib\trel_rms\tmean_ratio\tours_rms\tours_mean\n' > "$tsv"
 
 # run NAME PROGRAM-LABEL OUTPUT-FILE-or-- command...   (stdout of the command to OUTPUT)
 run() {
@@ -52,28 +54,30 @@ run() {
     fi
     t=$(tail -1 time.txt)
     read -r wall user sys rss <<< "$t"
-    printf '%s\t%s\t%s\t%s\t%s\t%s\t\t\t\n' "$name" "$label" "$wall" "$user" "$sys" \
+    printf '%s\t%s\t%s\t%s\t%s\t%s\t\t\t\t\n' "$name" "$label" "$wall" "$user" "$sys" \
         "$(awk -v k="$rss" 'BEGIN{printf "%.0f", k/1024}')" >> "$tsv"
     echo "$name ($label): $wall s wall, $user s user"
 }
 
-# error NAME PICTURE REFERENCE: fills the last row's error columns for NAME
+# error NAME PICTURE REFERENCE [COLUMN]: fills the last row's error columns for NAME
+# (COLUMN 6: against RADIANCE's reference, the default; 8: against radphoton's)
 error() {
-    local name="$1" pic="$2" refpic="$3"
+    local name="$1" pic="$2" refpic="$3" col="${4:-6}"
     [ -f "$refpic" ] || return 0
     "$B/pfilt" -1 -r 1 -x /4 -y /4 "$pic" > "$pic.small"
     local txt rms mean
     txt=$("$B/pcompare" -h "$refpic" "$pic.small" 2>&1 || true)
     rms=$(sed -n 's/.*relative RMS difference .* is \([0-9.eE+-]*\).*/\1/p' <<< "$txt" | head -1)
     mean=$(sed -n 's/.*over mean of .* is \([0-9.eE+-]*\).*/\1/p' <<< "$txt" | head -1)
-    python3 - "$tsv" "$name" "$rms" "$mean" <<'P'
+    python3 - "$tsv" "$name" "$rms" "$mean" "$col" <<'P'
 import sys
-path, name, rms, mean = sys.argv[1:]
+path, name, rms, mean, col = sys.argv[1:]
+col = int(col)
 rows = open(path).read().splitlines()
 for i in range(len(rows) - 1, 0, -1):
     f = rows[i].split('\t')
     if f[0] == name:
-        f[6], f[7] = rms, mean
+        f[col], f[col + 1] = rms, mean
         rows[i] = '\t'.join(f)
         break
 open(path, 'w').write('\n'.join(rows) + '\n')
@@ -102,6 +106,15 @@ if [ "${REF:-1}" != 0 ]; then
         "$R/rpict" "${refview[@]}" -ab 1 "${refq[@]}" -ap refg.pm 100 -ap refc.pm 100 \
             rad.oct > ref_pm.hdr
         "$B/pfilt" -1 -r 1 -x /2 -y /2 ref_pm.hdr > ref_pm.small
+    }
+    # The same reference made by radphoton (its own maps, same seed, counts and settings):
+    # the two programs split the caustic differently (docs/radiance-ref.md), so each
+    # program's anchor picture is also compared with its own program's reference.
+    [ -f ourref_pm.small ] || {
+        "$B/mkpmap" -fo+ -apr 7 -apg ourrefg.pm 2m -apc ourrefc.pm 2m ours.oct 2> /dev/null
+        "$B/rpict" "${refview[@]}" -ab 1 "${refq[@]}" -ap ourrefg.pm 100 -ap ourrefc.pm 100 \
+            ours.oct > ourref_pm.hdr
+        "$B/pfilt" -1 -r 1 -x /2 -y /2 ourref_pm.hdr > ourref_pm.small
     }
 fi
 
@@ -141,9 +154,23 @@ anchor=(-ab 1 -ad 512 -as 0 -aa .15 -ar 64)
 run "rpict photon anchor" RADIANCE rad_pm.hdr \
     "$R/rpict" "${view[@]}" "${anchor[@]}" -ap radg.pm 50 -ap radc.pm 50 rad.oct
 error "rpict photon anchor" rad_pm.hdr ref_pm.small
+error "rpict photon anchor" rad_pm.hdr ourref_pm.small 8
 run "rpict photon anchor" "radphoton -n 2" our_pm.hdr \
     "$B/rpict" -n 2 "${view[@]}" "${anchor[@]}" -ap ourg.pm 50 -ap ourc.pm 50 ours.oct
 error "rpict photon anchor" our_pm.hdr ref_pm.small
+error "rpict photon anchor" our_pm.hdr ourref_pm.small 8
+# Equal error: ours at cheaper settings than the anchor's (the last option given wins, as
+# in RADIANCE), against both references.
+i=0
+for variant in "-aa .2" "-ad 256" "-aa .2 -ad 256"; do
+    i=$((i + 1))
+    # shellcheck disable=SC2206
+    v=($variant)
+    run "rpict photon anchor, $variant" "radphoton -n 2" "our_pm_v$i.hdr" \
+        "$B/rpict" -n 2 "${view[@]}" "${anchor[@]}" "${v[@]}" -ap ourg.pm 50 -ap ourc.pm 50 ours.oct
+    error "rpict photon anchor, $variant" "our_pm_v$i.hdr" ref_pm.small
+    error "rpict photon anchor, $variant" "our_pm_v$i.hdr" ourref_pm.small 8
+done
 
 version=$("$R/rpict" -version 2>&1 | head -1)
 {
@@ -153,8 +180,8 @@ version=$("$R/rpict" -version 2>&1 | head -1)
         "load before the run: $(cut -d' ' -f1-3 /proc/loadavg). RADIANCE: $version" \
         "(pyradiance wheel). Scene: examples/cornell, ${RES}x${RES}, photons $PHOTONS."
     echo
-    echo "| run | program | wall s | user s | sys s | peak RSS MiB | rel. RMS vs ref | mean / ref |"
-    echo "|---|---|---|---|---|---|---|---|"
-    tail -n +2 "$tsv" | awk -F'\t' '{printf "| %s | %s | %s | %s | %s | %s | %s | %s |\n", $1, $2, $3, $4, $5, $6, $7, $8}'
+    echo "| run | program | wall s | user s | sys s | peak RSS MiB | rel. RMS vs ref | mean / ref | rel. RMS vs radphoton ref | mean / radphoton ref |"
+    echo "|---|---|---|---|---|---|---|---|---|---|"
+    tail -n +2 "$tsv" | awk -F'\t' '{printf "| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", $1, $2, $3, $4, $5, $6, $7, $8, $9, $10}'
 } > results.md
 cat results.md
