@@ -8,7 +8,7 @@ use super::color::Rgb;
 use super::diffuse::DiffuseTerms;
 use super::frame::{Oriented, ShadingFrame, FTINY};
 use super::scatter::{
-    lobe_samples, roulette, AmbientLobe, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
+    lobe_samples, roulette, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
     ShadeParams, SpawnKind, SpecularRay,
 };
 use super::ward::{jittered, WardLobe};
@@ -320,7 +320,7 @@ impl AnisoShade {
         rays
     }
 
-    pub fn ambient(&self) -> Vec<AmbientLobe> {
+    pub fn ambient(&self) -> super::AmbientLobes {
         self.diffuse_terms().ambient_lobes()
     }
 

@@ -27,8 +27,8 @@ pub(crate) struct DiffuseTerms {
 impl DiffuseTerms {
     /// The indirect diffuse the renderer gathers: this side, and the far side for trans.
     /// Lobes below `-st` join the ambient, as RADIANCE folds them in.
-    pub fn ambient_lobes(&self) -> Vec<AmbientLobe> {
-        let mut lobes = Vec::new();
+    pub fn ambient_lobes(&self) -> super::AmbientLobes {
+        let mut lobes = super::AmbientLobes::new();
         if self.rdiff > FTINY {
             let mut w = self.mcolor * self.rdiff;
             if self.refl_below {

@@ -61,7 +61,12 @@ impl Glass {
     pub fn pane(&self, tn: Rgb, pdot: f64) -> (Rgb, Rgb) {
         let n = self.index;
         let cos2 = ((1.0 - 1.0 / (n * n)) + pdot * pdot / (n * n)).sqrt();
-        let tau = tn.map(|t| t.max(0.0).powf(1.0 / cos2));
+        // Grey panes (the usual case) take the power once: it is most of a hit's cost.
+        let tau = if tn.r == tn.g && tn.g == tn.b {
+            Rgb::gray(tn.r.max(0.0).powf(1.0 / cos2))
+        } else {
+            tn.map(|t| t.max(0.0).powf(1.0 / cos2))
+        };
         let r1e = ((pdot - n * cos2) / (pdot + n * cos2)).powi(2);
         let r1m = ((1.0 / pdot - n / cos2) / (1.0 / pdot + n / cos2)).powi(2);
         let trans = tau.map(|d| {
@@ -144,7 +149,7 @@ impl Glass {
 
 impl GlassShade {
     /// The rays RADIANCE spawns (those with any brightness).
-    pub fn rays(&self) -> Vec<SpecularRay> {
+    pub fn rays(&self) -> super::SpecularRays {
         [self.transmitted, self.reflected]
             .into_iter()
             .filter(|r| r.weight.bright() > FTINY)

@@ -58,6 +58,7 @@ mod diffuse;
 mod error;
 mod frame;
 mod glass;
+mod inline_list;
 mod light;
 mod mirror;
 mod mist;
@@ -77,6 +78,7 @@ pub use color::Rgb;
 pub use dielectric::{fresnel_dielectric, Dielectric, DielectricShade};
 pub use error::{MaterialError, PrimLabel};
 pub use frame::{cosine_direction, tangent_basis, Oriented, ShadingFrame, FTINY};
+pub use inline_list::{AmbientLobes, InlineList, SpecularRays};
 pub use glass::{transmissivity_from_transmittance, Glass, GlassShade, GLASS_INDEX};
 pub use light::{Emitter, EmitterKind, Spot};
 pub use mirror::Mirror;
@@ -523,27 +525,28 @@ impl Shade {
         params: &ShadeParams,
         ray_weight: f64,
         rng: &mut R,
-    ) -> Vec<SpecularRay> {
+    ) -> SpecularRays {
         match self {
             Shade::Normal(s) => s.specular_rays(params, ray_weight, rng),
-            Shade::Aniso(s) => s.specular_rays(params, ray_weight, rng),
-            Shade::Mirror(r) => vec![*r],
-            Shade::Dielectric(s) => s.rays(),
+            Shade::Aniso(s) => s.specular_rays(params, ray_weight, rng).into(),
+            Shade::Mirror(r) => std::iter::once(*r).collect(),
+            Shade::Dielectric(s) => s.rays().into(),
             Shade::Glass(s) => s.rays(),
-            Shade::BrdfFunc(s) => s.specular_rays(),
-            Shade::Wgmd(s) => s.specular_rays(params, ray_weight, rng),
-            Shade::Prism(s) => s.specular_rays(),
-            _ => Vec::new(),
+            Shade::BrdfFunc(s) => s.specular_rays().into(),
+            Shade::Wgmd(s) => s.specular_rays(params, ray_weight, rng).into(),
+            Shade::Prism(s) => s.specular_rays().into(),
+            _ => SpecularRays::new(),
         }
     }
 
-    pub fn ambient(&self) -> Vec<AmbientLobe> {
+    /// The indirect-diffuse hemispheres to gather (none, front, or front and back).
+    pub fn ambient(&self) -> AmbientLobes {
         match self {
             Shade::Normal(s) => s.ambient(),
             Shade::Aniso(s) => s.ambient(),
-            Shade::BrdfFunc(s) => s.ambient(),
-            Shade::Wgmd(s) => s.ambient(),
-            _ => Vec::new(),
+            Shade::BrdfFunc(s) => s.ambient().into(),
+            Shade::Wgmd(s) => s.ambient().into(),
+            _ => AmbientLobes::new(),
         }
     }
 

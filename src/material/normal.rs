@@ -12,7 +12,7 @@ use super::color::Rgb;
 use super::diffuse::DiffuseTerms;
 use super::frame::{tangent_basis, Oriented, ShadingFrame, FTINY};
 use super::scatter::{
-    lobe_samples, roulette, AmbientLobe, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
+    lobe_samples, roulette, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
     ShadeParams, SpawnKind, SpecularRay,
 };
 use super::ward::{jittered, WardLobe};
@@ -281,8 +281,8 @@ impl NormalShade {
         params: &ShadeParams,
         ray_weight: f64,
         rng: &mut R,
-    ) -> Vec<SpecularRay> {
-        let mut rays = Vec::new();
+    ) -> super::SpecularRays {
+        let mut rays = super::SpecularRays::new();
         let tcoef = self.mcolor * self.tspec;
         if self.tspec > FTINY && self.pure {
             rays.push(SpecularRay {
@@ -339,9 +339,9 @@ impl NormalShade {
 
     /// The indirect diffuse the renderer gathers: this side, and the far side for trans.
     /// Lobes below `-st` join the ambient, as RADIANCE folds them in.
-    pub fn ambient(&self) -> Vec<AmbientLobe> {
+    pub fn ambient(&self) -> super::AmbientLobes {
         if self.purely_specular() {
-            return Vec::new();
+            return super::AmbientLobes::new();
         }
         self.diffuse_terms().ambient_lobes()
     }

@@ -22,11 +22,32 @@ use crate::world::MaterialEntry;
 const MAX_SHADOW_PASSES: usize = 64;
 
 /// One sample's unshadowed contribution.
+#[derive(Clone, Copy)]
 struct Candidate {
     value: Rgb,
     brightness: f64,
+    /// Potential of this candidate and every one after it in the sorted order (RADIANCE
+    /// accumulates the same tail sums).
+    tail: f64,
     source: usize,
     sample: SourceSample,
+}
+
+/// The buffers one direct calculation fills, kept per thread so that no shading point
+/// allocates (they grow to the largest source partition seen and stay).
+#[derive(Default)]
+struct Scratch {
+    samples: Vec<SourceSample>,
+    cands: Vec<Candidate>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::Cell<Scratch> = const {
+        std::cell::Cell::new(Scratch {
+            samples: Vec::new(),
+            cands: Vec::new(),
+        })
+    };
 }
 
 impl Tracer {
@@ -45,10 +66,27 @@ impl Tracer {
         if let Some(v) = crate::gather::direct::photon_direct(self.photon_maps(), hit, shade) {
             return v;
         }
+        // Taken out for the call and put back after: a nested call (none today) would
+        // simply start with empty buffers of its own.
+        let mut scratch = SCRATCH.with(|s| s.take());
+        let out = self.direct_with(hit, shade, ray_weight, base, rng, &mut scratch);
+        SCRATCH.with(|s| s.set(scratch));
+        out
+    }
+
+    fn direct_with(
+        &self,
+        hit: &Hit,
+        shade: &Shade,
+        ray_weight: f64,
+        base: Rgb,
+        rng: &mut SampleRng,
+        scratch: &mut Scratch,
+    ) -> Rgb {
         let world = self.world();
         let d = &self.params().direct;
-        let mut samples = Vec::new();
-        let mut cands = Vec::new();
+        let Scratch { samples, cands } = scratch;
+        cands.clear();
         // Made when a source has patterns (a luminaire's distribution, a sky's skyfunc).
         let mut ev = None;
         // RADIANCE scales the -ds partition size by the ray's weight (srcsamp.c's
@@ -56,54 +94,48 @@ impl Tracer {
         let sampling = d.sampling / ray_weight.clamp(f64::MIN_POSITIVE, 1.0);
         for (k, src) in world.sources.iter().enumerate() {
             samples.clear();
-            src.samples(hit.point, sampling, d.jitter, rng, &mut samples);
-            for s in &samples {
+            src.samples(hit.point, sampling, d.jitter, rng, samples);
+            let patterned = world.source_is_patterned(k);
+            for s in samples.iter() {
                 let mut value = shade.eval(s.dir, s.omega) * src.radiance();
-                if world.source_is_patterned(k) && value.bright() > 0.0 {
+                if patterned && value.bright() > 0.0 {
                     let ev = ev.get_or_insert_with(|| world.evaluator());
                     value *= world.source_pattern(k, hit.point, s, ev);
                 }
-                let brightness = value.bright();
-                if brightness > 0.0 {
-                    cands.push(Candidate {
-                        value,
-                        brightness,
-                        source: k,
-                        sample: *s,
-                    });
-                }
+                push_candidate(cands, value, k, s);
             }
         }
         // Virtual sources (-dr) follow the real ones, numbered after them.
         let real = world.sources.len();
         for k in 0..self.relays().images.len() {
             samples.clear();
-            self.relay_samples(k, hit.point, rng, &mut samples);
+            self.relay_samples(k, hit.point, rng, samples);
             let v = &self.relays().images[k];
-            for s in &samples {
+            for s in samples.iter() {
                 let value = shade.eval(s.dir, s.omega) * v.radiance() * v.coefficient;
-                let brightness = value.bright();
-                if brightness > 0.0 {
-                    cands.push(Candidate {
-                        value,
-                        brightness,
-                        source: real + k,
-                        sample: *s,
-                    });
-                }
+                push_candidate(cands, value, real + k, s);
             }
         }
         if cands.is_empty() {
             return Rgb::BLACK;
         }
-        cands.sort_by(|a, b| b.brightness.total_cmp(&a.brightness));
-        // Tail sums: tail[k] is the potential of candidates k.. (RADIANCE accumulates them).
-        let mut tail = vec![0.0; cands.len() + 1];
-        for k in (0..cands.len()).rev() {
-            tail[k] = tail[k + 1] + cands[k].brightness;
-        }
         let n = cands.len();
-        let window = ((n as f64).powf(d.certainty.clamp(0.0, 1.0)) + 0.5) as usize;
+        if n > 1 {
+            cands.sort_by(|a, b| b.brightness.total_cmp(&a.brightness));
+        }
+        let mut tail = 0.0;
+        for c in cands.iter_mut().rev() {
+            tail += c.brightness;
+            c.tail = tail;
+        }
+        let tail_at = |k: usize| if k < n { cands[k].tail } else { 0.0 };
+        // -dc: how many candidates ahead the stopping test looks (1 for a single sample,
+        // so the power is only taken when there is a choice).
+        let window = if n > 1 {
+            ((n as f64).powf(d.certainty.clamp(0.0, 1.0)) + 0.5) as usize
+        } else {
+            1
+        };
         let threshold = d.threshold / ray_weight.max(f64::MIN_POSITIVE);
         let mut running = base.bright();
         let mut out = Rgb::BLACK;
@@ -115,9 +147,11 @@ impl Tracer {
             // and with none tested RADIANCE's fixed guess of 1/2 halves the direct light of
             // every low-weight ray (ambient samples), which a furnace test shows as a 30 %
             // deficit at -ab 2.
-            let ahead = tail[next] - tail[(next + window).min(n)];
-            if next > 0 && ahead < threshold * running {
-                break;
+            if next > 0 {
+                let ahead = tail_at(next) - tail_at((next + window).min(n));
+                if ahead < threshold * running {
+                    break;
+                }
             }
             let c = &cands[next];
             let t = match world.sources.get(c.source) {
@@ -156,6 +190,7 @@ impl Tracer {
         let mut trans = Rgb::WHITE;
         let mut clip = ClipSet::default();
         for _ in 0..MAX_SHADOW_PASSES {
+            super::counter::count_ray();
             let Some(h) = world.geometry.intersect(&ray, reach) else {
                 // Distant: escaped toward it. Local: reached the sample point (grazing).
                 return trans;
@@ -252,5 +287,20 @@ impl Tracer {
             }
         }
         None
+    }
+}
+
+/// Keeps a sample that could add light.
+#[inline]
+fn push_candidate(cands: &mut Vec<Candidate>, value: Rgb, source: usize, sample: &SourceSample) {
+    let brightness = value.bright();
+    if brightness > 0.0 {
+        cands.push(Candidate {
+            value,
+            brightness,
+            tail: 0.0,
+            source,
+            sample: *sample,
+        });
     }
 }

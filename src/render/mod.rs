@@ -13,12 +13,14 @@
 //! * `patterned`: patterns, textures and mixtures applied at hits.
 //! * `supersample`: ambient super-sampling (`-as`).
 //! * `mirrored`: the mirrored/unmirrored split of `rtrace -o r x R X`.
+//! * [`counter`]: the count of rays traced (RADIANCE's `nrays`, for the `-t` reports).
 //! * [`irrcache`]: the irradiance cache (`-aa -ar -af -aw`) and the waves of work units
 //!   that keep it deterministic.
 //!
 
 mod ambient;
 pub mod analytic;
+pub mod counter;
 mod direct;
 pub mod irrcache;
 pub mod medium;

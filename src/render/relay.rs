@@ -304,6 +304,7 @@ impl Tracer {
         let mut ray = from.spawn_ray(dir);
         let mut travelled = 0.0;
         for _ in 0..MAX_LEG_PASSES {
+            super::counter::count_ray();
             let Some(h) = world.geometry.intersect(&ray, f64::INFINITY) else {
                 return Rgb::BLACK;
             };
@@ -334,6 +335,7 @@ impl Tracer {
         let mut trans = Rgb::WHITE;
         let mut clip = ClipSet::default();
         for _ in 0..MAX_LEG_PASSES {
+            super::counter::count_ray();
             let Some(h) = world.geometry.intersect(&ray, reach) else {
                 return Some(trans);
             };

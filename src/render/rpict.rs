@@ -17,6 +17,7 @@
 //! [`UNIT_PIXELS`] (see [`super::irrcache::run_units`]), so the cache, too, fills the
 //! same way on any thread count.
 
+use super::counter::count_rays;
 use super::irrcache::run_units;
 use super::tracer::{RayTracer, TraceRequest};
 use crate::geom::Ray;
@@ -74,7 +75,7 @@ pub struct Progress {
     /// Rows handed to the sink so far.
     pub rows_done: usize,
     pub rows: usize,
-    /// Primary rays traced so far.
+    /// Rays traced so far: primary, shadow, ambient and specular (RADIANCE's count).
     pub rays: u64,
 }
 
@@ -92,7 +93,8 @@ impl Progress {
 /// What a render did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RenderStats {
-    /// Primary rays traced (pixels sampled, not interpolated).
+    /// Rays traced (every ray sent into the scene, as RADIANCE counts them; at least one
+    /// per pixel sampled).
     pub rays: u64,
 }
 
@@ -210,17 +212,20 @@ impl Sampler<'_> {
         let Some(view_ray) = self.camera.ray(px, py) else {
             return Rgb::BLACK; // outside a fisheye's circle
         };
-        self.rays.fetch_add(1, Ordering::Relaxed);
         let request = TraceRequest {
             irradiance_at_hit: o.irradiance,
             sample_index: index,
         };
         let ray = Ray::new(view_ray.origin, view_ray.direction);
         // The aft clipping plane: nothing beyond it is seen (black where nothing is nearer).
-        match view_ray.max_distance {
+        // Every ray the pixel sends counts (RADIANCE's `nrays`), at least the primary one
+        // (tracers that do not count report none).
+        let (value, rays) = count_rays(|| match view_ray.max_distance {
             Some(aft) => self.tracer.trace_within(&ray, &request, aft).value,
             None => self.tracer.trace(&ray, &request).value,
-        }
+        });
+        self.rays.fetch_add(rays.max(1), Ordering::Relaxed);
+        value
     }
 
     /// One traced row: the grid columns traced, the gaps filled.

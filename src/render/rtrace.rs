@@ -340,6 +340,9 @@ pub struct RtraceStats {
     pub records: u64,
     /// Rays traced.
     pub traced: u64,
+    /// Every ray sent into the scene for them (shadow, ambient, specular too: RADIANCE's
+    /// count; at least one per traced ray).
+    pub rays: u64,
 }
 
 /// One input ray: origin and direction as given (not normalised).
@@ -529,7 +532,7 @@ pub fn run(
             remaining == 0
         };
         if flush_now || done || pending.len() >= chunk {
-            write_chunk(tracer, opts, &pending, &mut output)?;
+            stats.rays += write_chunk(tracer, opts, &pending, &mut output)?;
             pending.clear();
         }
         if flush_now {
@@ -539,7 +542,7 @@ pub fn run(
             break;
         }
     }
-    write_chunk(tracer, opts, &pending, &mut output)?;
+    stats.rays += write_chunk(tracer, opts, &pending, &mut output)?;
     output.flush().map_err(RtraceError::Write)?;
     if remaining > 0 {
         return Err(RtraceError::UnexpectedEof {
@@ -550,26 +553,34 @@ pub fn run(
     Ok(stats)
 }
 
-/// Traces and formats a chunk in parallel, then writes it in order.
+/// Traces and formats a chunk in parallel, then writes it in order; returns the rays
+/// traced for it.
 fn write_chunk(
     tracer: &dyn RayTracer,
     opts: &RtraceOptions,
     pending: &[Pending],
     output: &mut impl Write,
-) -> Result<(), RtraceError> {
+) -> Result<u64, RtraceError> {
     // With an irradiance cache: waves of units of rays, so the cache fills the same way
     // on any thread count (see `irrcache::run_units`).
     let cache = tracer.irradiance_cache();
-    let records: Vec<Vec<u8>> = run_units(cache, pending, UNIT_RAYS, WAVE_UNITS, |p| {
-        let record = compute(tracer, opts, p);
+    let records: Vec<(Vec<u8>, u64)> = run_units(cache, pending, UNIT_RAYS, WAVE_UNITS, |p| {
+        // Each record keeps its own ray count, so only committed work is counted.
+        let (record, rays) = super::counter::count_rays(|| compute(tracer, opts, p));
+        let rays = match p {
+            Pending::Ray { .. } => rays.max(1),
+            Pending::Empty => 0,
+        };
         let mut buf = Vec::with_capacity(64);
         format_record(&record, opts, &mut buf);
-        buf
+        (buf, rays)
     });
-    for r in &records {
+    let mut rays = 0;
+    for (r, n) in &records {
         output.write_all(r).map_err(RtraceError::Write)?;
+        rays += n;
     }
-    Ok(())
+    Ok(rays)
 }
 
 /// A computed record: the ray as RADIANCE reports it and its result.
@@ -629,7 +640,10 @@ fn compute(tracer: &dyn RayTracer, opts: &RtraceOptions, p: &Pending) -> Record 
         RayResult::default()
     };
     let mirrored = if opts.spec.needs_mirror_split() {
-        tracer.mirror_split(&Ray::new(ray.origin, dir), &request)
+        // Its second trace is bookkeeping, not rays RADIANCE would count: a scope of its
+        // own keeps it out of the record's count.
+        super::counter::count_rays(|| tracer.mirror_split(&Ray::new(ray.origin, dir), &request))
+            .0
     } else {
         None
     };

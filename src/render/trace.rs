@@ -255,6 +255,7 @@ impl Tracer {
         let mut medium = st.medium.clone();
         let mut segments: Vec<Segment> = Vec::new();
         for _ in 0..MAX_PASSES {
+            super::counter::count_ray();
             let Some(hit) = self.world.geometry.intersect(&ray, aft - travelled) else {
                 if aft.is_finite() {
                     // Nothing nearer than the aft plane: black, seen through the medium.
@@ -528,7 +529,10 @@ impl Tracer {
         }
         // Direct last: its -dt threshold is relative to what the ray has so far.
         if shade.wants_direct() {
-            let _absorbing = super::medium::ShadowMedium::set(&st.medium);
+            // Shadow rays see no medium outside a direct calculation, so a clear medium
+            // needs no guard.
+            let _absorbing =
+                (!st.medium.is_clear()).then(|| super::medium::ShadowMedium::set(&st.medium));
             value += self.direct(hit, shade, st.weight, value, rng);
         }
         (value, extra)

@@ -35,6 +35,9 @@ pub enum SourceShape {
         umax: f64,
         vmin: f64,
         vmax: f64,
+        /// A rectangle filling its bounding rectangle: every cell point is inside, so the
+        /// samples skip the point-in-polygon test (most light panels).
+        fills_box: bool,
     },
     Sphere {
         centre: DVec3,
@@ -115,6 +118,9 @@ impl SourceShape {
             vmin = vmin.min(d.dot(v));
             vmax = vmax.max(d.dot(v));
         }
+        // Four vertices covering the whole box (to rounding) make a rectangle along u, v.
+        let box_area = (umax - umin) * (vmax - vmin);
+        let fills_box = n == 4 && box_area > 0.0 && (area - box_area).abs() <= 1e-12 * box_area;
         SourceShape::Polygon {
             polygon,
             centroid,
@@ -125,6 +131,7 @@ impl SourceShape {
             umax,
             vmin,
             vmax,
+            fills_box,
         }
     }
 
@@ -173,6 +180,7 @@ impl SourceShape {
                 umax,
                 vmin,
                 vmax,
+                fills_box,
             } => {
                 let normal = polygon.normal;
                 if (point - *centroid).dot(normal) <= 0.0 {
@@ -188,7 +196,7 @@ impl SourceShape {
                         let su = umin + (i as f64 + cell(rng)) * cu;
                         let sv = vmin + (j as f64 + cell(rng)) * cv;
                         let p = *centroid + *u * su + *v * sv;
-                        if !polygon.contains(p) {
+                        if !*fills_box && !polygon.contains(p) {
                             continue;
                         }
                         push_area_sample(point, p, normal, cu * cv, out);

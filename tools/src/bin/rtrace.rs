@@ -88,11 +88,13 @@ fn body() -> Result<()> {
     // A terminal gets each result as it is computed (C's line buffering there).
     o.trace.flush_each = io::IsTerminal::is_terminal(&io::stdout());
     let input = BufReader::with_capacity(1 << 16, io::stdin());
-    pool.install(|| rtrace::run(tracer.as_ref(), &o.trace, input, &mut out))?;
+    let stats = pool.install(|| rtrace::run(tracer.as_ref(), &o.trace, input, &mut out))?;
     out.flush().context("write error")?;
     renderer.check_photon_lookups()?;
     renderer.save_ambient_file()?;
     if o.render.report_interval > 0.0 {
+        // Every ray sent into the scene, as rpict's report counts them.
+        eprintln!("rtrace: {} rays", stats.rays);
         for l in renderer
             .cache_report()
             .into_iter()
