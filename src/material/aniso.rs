@@ -8,8 +8,8 @@ use super::color::Rgb;
 use super::diffuse::DiffuseTerms;
 use super::frame::{Oriented, ShadingFrame, FTINY};
 use super::scatter::{
-    lobe_samples, roulette, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
-    ShadeParams, SpawnKind, SpecularRay,
+    lobe_samples, roulette, Medium, PhotonOutcome, PhotonPath, PhotonScatter, ShadeParams,
+    SpawnKind, SpecularRay,
 };
 use super::ward::{jittered, WardLobe};
 use super::MaterialError;

@@ -150,9 +150,12 @@ impl Glass {
 impl GlassShade {
     /// The rays RADIANCE spawns (those with any brightness).
     pub fn rays(&self) -> super::SpecularRays {
-        [self.transmitted, self.reflected]
-            .into_iter()
-            .filter(|r| r.weight.bright() > FTINY)
-            .collect()
+        let mut rays = super::SpecularRays::new();
+        for r in [self.transmitted, self.reflected] {
+            if r.weight.bright() > FTINY {
+                rays.push(r);
+            }
+        }
+        rays
     }
 }

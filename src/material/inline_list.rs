@@ -7,7 +7,7 @@ use super::scatter::{AmbientLobe, Medium, SpawnKind, SpecularRay};
 use std::ops::Deref;
 
 /// The specular rays of one hit (mirror and transmitted ray, or a few lobe samples).
-pub type SpecularRays = InlineList<SpecularRay, 4>;
+pub type SpecularRays = InlineList<SpecularRay, 2>;
 /// The ambient lobes of one hit (front and back at most).
 pub type AmbientLobes = InlineList<AmbientLobe, 2>;
 
@@ -120,7 +120,7 @@ impl<T: Copy + Default, const N: usize> Iterator for IntoIter<T, N> {
 
     fn next(&mut self) -> Option<T> {
         let item = self.list.get(self.next).copied();
-        self.next += 1;
+        self.next += usize::from(item.is_some());
         item
     }
 }

@@ -33,6 +33,17 @@ struct Candidate {
     sample: SourceSample,
 }
 
+/// One direct calculation's inputs.
+#[derive(Clone, Copy)]
+struct DirectCall<'a> {
+    hit: &'a Hit,
+    shade: &'a Shade,
+    ray_weight: f64,
+    base: Rgb,
+    /// Shadow rays may lose light to a medium (a mist in the scene, or the point's own).
+    absorbing: bool,
+}
+
 /// The buffers one direct calculation fills, kept per thread so that no shading point
 /// allocates (they grow to the largest source partition seen and stay).
 #[derive(Default)]
@@ -42,8 +53,8 @@ struct Scratch {
 }
 
 thread_local! {
-    static SCRATCH: std::cell::Cell<Scratch> = const {
-        std::cell::Cell::new(Scratch {
+    static SCRATCH: std::cell::RefCell<Scratch> = const {
+        std::cell::RefCell::new(Scratch {
             samples: Vec::new(),
             cands: Vec::new(),
         })
@@ -54,35 +65,48 @@ impl Tracer {
     /// Direct light reflected by `shade` at `hit` toward the ray (radiance). `base` is the
     /// value the ray already has (specular and ambient), which `-dt` is relative to, and
     /// `ray_weight` the ray's weight (weaker rays test fewer shadows, as in RADIANCE).
+    /// `clear_medium`: the point is in a clear medium (no absorption along shadow rays
+    /// unless they cross a mist).
     pub(crate) fn direct(
         &self,
         hit: &Hit,
         shade: &Shade,
         ray_weight: f64,
         base: Rgb,
+        clear_medium: bool,
         rng: &mut SampleRng,
     ) -> Rgb {
         // A direct photon map replaces source sampling (crate::gather::direct).
         if let Some(v) = crate::gather::direct::photon_direct(self.photon_maps(), hit, shade) {
             return v;
         }
-        // Taken out for the call and put back after: a nested call (none today) would
-        // simply start with empty buffers of its own.
-        let mut scratch = SCRATCH.with(|s| s.take());
-        let out = self.direct_with(hit, shade, ray_weight, base, rng, &mut scratch);
-        SCRATCH.with(|s| s.set(scratch));
-        out
+        let call = DirectCall {
+            hit,
+            shade,
+            ray_weight,
+            base,
+            absorbing: self.has_mist || !clear_medium,
+        };
+        SCRATCH.with(|s| match s.try_borrow_mut() {
+            Ok(mut scratch) => self.direct_with(&call, rng, &mut scratch),
+            // A nested call (none today) gets buffers of its own.
+            Err(_) => self.direct_with(&call, rng, &mut Scratch::default()),
+        })
     }
 
     fn direct_with(
         &self,
-        hit: &Hit,
-        shade: &Shade,
-        ray_weight: f64,
-        base: Rgb,
+        call: &DirectCall<'_>,
         rng: &mut SampleRng,
         scratch: &mut Scratch,
     ) -> Rgb {
+        let DirectCall {
+            hit,
+            shade,
+            ray_weight,
+            base,
+            absorbing,
+        } = *call;
         let world = self.world();
         let d = &self.params().direct;
         let Scratch { samples, cands } = scratch;
@@ -154,10 +178,14 @@ impl Tracer {
                 }
             }
             let c = &cands[next];
-            let t = match world.sources.get(c.source) {
+            let mut t = match world.sources.get(c.source) {
                 Some(src) => self.shadow(hit, &c.sample, src),
                 None => self.relay_shadow(hit, &c.sample, c.source - real),
-            } * self.shadow_medium(hit.point, c.sample.dir, c.sample.dist);
+            };
+            // A clear medium would multiply by exactly one.
+            if absorbing {
+                t *= self.shadow_medium(hit.point, c.sample.dir, c.sample.dist);
+            }
             if t.bright() > 1e-6 {
                 let v = c.value * t;
                 out += v;

@@ -642,8 +642,7 @@ fn compute(tracer: &dyn RayTracer, opts: &RtraceOptions, p: &Pending) -> Record 
     let mirrored = if opts.spec.needs_mirror_split() {
         // Its second trace is bookkeeping, not rays RADIANCE would count: a scope of its
         // own keeps it out of the record's count.
-        super::counter::count_rays(|| tracer.mirror_split(&Ray::new(ray.origin, dir), &request))
-            .0
+        super::counter::count_rays(|| tracer.mirror_split(&Ray::new(ray.origin, dir), &request)).0
     } else {
         None
     };

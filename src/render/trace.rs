@@ -493,7 +493,8 @@ impl Tracer {
         let mut value = Rgb::BLACK;
         let mut extra = 0.0;
         let mut strongest = shade.diffuse_reflectance().bright();
-        for r in shade.specular_rays(&self.shade_params, st.weight, rng) {
+        let rays = shade.specular_rays(&self.shade_params, st.weight, rng);
+        for r in rays.iter() {
             let w = st.weight * r.weight.bright().abs();
             let Some(scale) = self.admit(st.level + 1, w, rng) else {
                 continue;
@@ -523,8 +524,8 @@ impl Tracer {
         let lobes = shade.ambient();
         if !lobes.is_empty() {
             let excluded = self.ambient_excluded(hit, entry);
-            for lobe in lobes {
-                value += lobe.weight * self.ambient(hit, &lobe, st, excluded, rng);
+            for lobe in lobes.iter() {
+                value += lobe.weight * self.ambient(hit, lobe, st, excluded, rng);
             }
         }
         // Direct last: its -dt threshold is relative to what the ray has so far.
@@ -533,7 +534,7 @@ impl Tracer {
             // needs no guard.
             let _absorbing =
                 (!st.medium.is_clear()).then(|| super::medium::ShadowMedium::set(&st.medium));
-            value += self.direct(hit, shade, st.weight, value, rng);
+            value += self.direct(hit, shade, st.weight, value, st.medium.is_clear(), rng);
         }
         (value, extra)
     }
@@ -678,8 +679,97 @@ impl RayTracer for Tracer {
             value += lobe.weight * self.ambient(&hit, &lobe, &st, false, &mut rng);
         }
         if shade.wants_direct() {
-            value += self.direct(&hit, &shade, 1.0, value, &mut rng);
+            // No shadow medium is set for a sensor (as before: clear).
+            value += self.direct(&hit, &shade, 1.0, value, true, &mut rng);
         }
         value * PI
+    }
+}
+
+#[cfg(test)]
+mod ray_count_tests {
+    //! Every ray sent into the scene is counted once (RADIANCE's `nrays`), and the drivers'
+    //! totals do not depend on the thread count.
+    use super::super::counter::count_rays;
+    use super::super::rpict::{render, PictureOptions};
+    use super::*;
+    use crate::scene::{load_str, LoadOptions};
+
+    const SCENE: &str = "void plastic grey 0 0 5 .5 .5 .5 0 0\n\
+        grey polygon floor 0 0 12  -50 -50 0  50 -50 0  50 50 0  -50 50 0\n\
+        void light bulb 0 0 3 1000 1000 1000\n\
+        bulb sphere b1 0 0 4 0 0 1 0.01\n";
+
+    fn tracer(extra: &str, bounces: i32) -> Tracer {
+        let text = format!("{SCENE}{extra}");
+        let scene = load_str(&text, "test", &LoadOptions::default()).expect("scene parses");
+        let world = Arc::new(World::from_scene(scene).expect("world builds"));
+        let mut p = RenderParams::rtrace_defaults();
+        p.direct.threshold = 0.0; // every sample tested
+        p.direct.sampling = 0.0; // one sample per source
+        p.ambient.accuracy = 0.0;
+        p.ambient.bounces = bounces;
+        p.ambient.divisions = 16;
+        p.ambient.super_samples = 0;
+        Tracer::new(world, p)
+    }
+
+    fn rays_of(t: &Tracer, origin: DVec3, dir: DVec3) -> u64 {
+        let request = TraceRequest {
+            irradiance_at_hit: false,
+            sample_index: 7,
+        };
+        count_rays(|| t.trace(&Ray::new(origin, dir), &request)).1
+    }
+
+    #[test]
+    fn a_hit_counts_its_primary_and_shadow_rays_and_a_miss_one() {
+        let t = tracer("", 0);
+        let down = rays_of(&t, DVec3::new(0.3, 0.0, 0.5), -DVec3::Z);
+        assert_eq!(down, 2, "the view ray and one shadow ray to the bulb");
+        let up = rays_of(&t, DVec3::new(3.0, 0.0, 0.5), DVec3::Z);
+        assert_eq!(up, 1, "a ray leaving the scene");
+        let two = tracer("bulb sphere b2 0 0 4 2 0 1 0.01\n", 0);
+        let down = rays_of(&two, DVec3::new(0.3, 0.0, 0.5), -DVec3::Z);
+        assert_eq!(down, 3, "one shadow ray per source");
+    }
+
+    #[test]
+    fn ambient_rays_count_too() {
+        // -ad 16 at weight 1: RADIANCE's division count, sqrt(16 / pi) + 1/2 -> 2 rows by
+        // pi * 2 + 1/2 -> 6 columns, each sample ray leaving the scene or hitting the bulb
+        // (a source the direct calculation covered: no rays of its own).
+        let t = tracer("", 1);
+        let down = rays_of(&t, DVec3::new(0.3, 0.0, 0.5), -DVec3::Z);
+        assert_eq!(down, 1 + 1 + 12);
+    }
+
+    #[test]
+    fn rpict_counts_every_ray_the_same_on_any_thread_count() {
+        let t = tracer("", 1);
+        let camera = crate::view::View::parse("-vp 0 -3 2 -vd 0 1 -0.6 -vh 50 -vv 50")
+            .unwrap()
+            .setup()
+            .unwrap();
+        let opts = PictureOptions {
+            xres: 16,
+            yres: 16,
+            sample_spacing: 1,
+            ..PictureOptions::default()
+        };
+        let count = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| render::<()>(&t, &camera, &opts, |_, _| Ok(()), |_| {}))
+                .unwrap()
+                .rays
+        };
+        let one = count(1);
+        // 256 pixels, nearly all on the floor with a view ray, a shadow ray and 12 ambient
+        // rays each (counting view rays alone would give 256).
+        assert!(one > 256 * 10, "{one} rays");
+        assert_eq!(count(3), one);
     }
 }
