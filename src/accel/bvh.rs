@@ -20,7 +20,7 @@ const PARALLEL_MIN: usize = 4096;
 /// Past this depth splits are median splits, which bounds the depth (and the traversal stack).
 const SAH_MAX_DEPTH: usize = 40;
 /// Children per flattened node.
-const WIDTH: usize = 4;
+pub(super) const WIDTH: usize = 4;
 /// Traversal stack size: up to WIDTH - 1 entries wait per level of a tree no deeper than
 /// SAH_MAX_DEPTH + log2(u32::MAX) = 72 binary levels (a 4-wide level spans at least one).
 const STACK: usize = 3 * 72 + 4;
@@ -70,7 +70,7 @@ pub(crate) struct BoxRay {
 /// 1 + 2 * gamma(3) in f32 (pbrt-v4): bounds the rounding of the slab distances.
 const SLAB_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-fn f32_down(x: f64) -> f32 {
+pub(super) fn f32_down(x: f64) -> f32 {
     let f = x as f32;
     if (f as f64) > x {
         f.next_down()
@@ -79,7 +79,7 @@ fn f32_down(x: f64) -> f32 {
     }
 }
 
-fn f32_up(x: f64) -> f32 {
+pub(super) fn f32_up(x: f64) -> f32 {
     let f = x as f32;
     if (f as f64) < x {
         f.next_up()
@@ -125,7 +125,7 @@ impl BoxRay {
 
     /// Entry distances of the children's boxes, or +inf for a miss.
     #[inline(always)]
-    fn test(&self, node: &Node, t_max: f32) -> [f32; WIDTH] {
+    pub(super) fn test(&self, node: &Node, t_max: f32) -> [f32; WIDTH] {
         let mut t0 = [self.t_min; WIDTH];
         let mut t1 = [t_max; WIDTH];
         for a in 0..3 {
@@ -290,7 +290,7 @@ impl Bvh {
     }
 }
 
-fn empty_node() -> Node {
+pub(super) fn empty_node() -> Node {
     Node {
         lo: [[f32::INFINITY; WIDTH]; 3],
         hi: [[f32::NEG_INFINITY; WIDTH]; 3],
@@ -299,7 +299,7 @@ fn empty_node() -> Node {
     }
 }
 
-fn set_child(n: &mut Node, c: usize, b: &Aabb, child: u32, count: u32) {
+pub(super) fn set_child(n: &mut Node, c: usize, b: &Aabb, child: u32, count: u32) {
     for a in 0..3 {
         n.lo[a][c] = f32_down(b.min[a]);
         n.hi[a][c] = f32_up(b.max[a]);

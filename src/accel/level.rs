@@ -3,6 +3,7 @@
 
 use super::aabb::Aabb;
 use super::bvh::{BoxRay, Bvh};
+use super::flat::{FlatBoxes, FLAT_MAX};
 use crate::geom::hit::{IndexChain, MaterialRef, SceneId};
 use crate::geom::{Hit, Ray, Shape};
 use crate::scene::{ObjIndex, PrimType};
@@ -16,11 +17,19 @@ pub(crate) struct Entry {
     pub material: MaterialRef,
 }
 
-/// The surfaces of one scene in BVH leaf order, with their BVH.
+/// How a level finds the surfaces a ray may hit.
+#[derive(Debug)]
+enum Index {
+    /// A few surfaces: every box tested (see [`FlatBoxes`]).
+    Flat(FlatBoxes),
+    Tree(Bvh),
+}
+
+/// The surfaces of one scene in index order, with their index.
 #[derive(Debug)]
 pub struct Level {
     entries: Vec<Entry>,
-    bvh: Bvh,
+    index: Index,
     pub(crate) scene: SceneId,
     bounds: Aabb,
     /// Instance/mesh levels below this one (0: only simple surfaces).
@@ -31,6 +40,23 @@ impl Level {
     pub(crate) fn build(entries: Vec<Entry>, scene: SceneId, depth: usize) -> Level {
         use rayon::prelude::*;
         let boxes: Vec<Aabb> = entries.par_iter().map(|e| e.shape.bounds()).collect();
+        // As the BVH does, surfaces with empty boxes (nothing to hit) are left out.
+        let kept = boxes.iter().filter(|b| !b.is_empty()).count();
+        if kept <= FLAT_MAX {
+            let (entries, boxes): (Vec<Entry>, Vec<Aabb>) = entries
+                .into_iter()
+                .zip(boxes)
+                .filter(|(_, b)| !b.is_empty())
+                .unzip();
+            let bounds = boxes.iter().fold(Aabb::EMPTY, |u, b| u.union(*b));
+            return Level {
+                entries,
+                index: Index::Flat(FlatBoxes::build(&boxes)),
+                scene,
+                bounds,
+                depth,
+            };
+        }
         let bvh = Bvh::build(&boxes);
         let mut slots: Vec<Option<Entry>> = entries.into_iter().map(Some).collect();
         let entries = bvh
@@ -41,7 +67,7 @@ impl Level {
         let bounds = bvh.bounds.unwrap_or(Aabb::EMPTY);
         Level {
             entries,
-            bvh,
+            index: Index::Tree(bvh),
             scene,
             bounds,
             depth,
@@ -62,7 +88,11 @@ impl Level {
 
     /// Approximate bytes held by this level's own BVH and entries (not shared sub-levels).
     pub fn memory_bytes(&self) -> usize {
-        self.bvh.memory_bytes() + self.entries.len() * std::mem::size_of::<Entry>()
+        let index = match &self.index {
+            Index::Flat(f) => f.memory_bytes(),
+            Index::Tree(t) => t.memory_bytes(),
+        };
+        index + self.entries.len() * std::mem::size_of::<Entry>()
     }
 
     fn simple_hit(&self, e: &Entry, ray: &Ray, t: f64) -> Option<Hit> {
@@ -164,7 +194,10 @@ impl Level {
             let mag = self.bounds.magnitude();
             let reach = t_max.min(ray.origin.distance(self.bounds.center()) + mag * 2.0);
             let box_ray = BoxRay::new(ray.origin, ray.dir, ray.t_min, reach);
-            self.bvh.traverse(&box_ray, &mut t_best, &mut visit);
+            match &self.index {
+                Index::Flat(f) => f.traverse(&box_ray, &mut t_best, |k, t| visit(k..k + 1, t)),
+                Index::Tree(t) => t.traverse(&box_ray, &mut t_best, &mut visit),
+            }
         }
         match best_simple {
             Some((k, t)) => self.simple_hit(&self.entries[k], ray, t),

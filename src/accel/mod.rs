@@ -9,6 +9,7 @@
 
 mod aabb;
 mod bvh;
+mod flat;
 mod huge;
 mod level;
 

@@ -1,0 +1,180 @@
+//! The index of a level with only a few surfaces (a room, a Cornell box): their boxes as one
+//! flat list, tested four at a time, with no tree to walk.
+//!
+//! In a closed room every wall's box spans the room, so a BVH culls nothing: a ray paid for
+//! its root, inner nodes and stack, and then tested nearly every wall. A polygon's own box is
+//! the sharpest cull there is for the axis-aligned walls of such scenes, so here each surface
+//! keeps its own box, and the surfaces whose boxes the ray crosses are tested nearest first.
+
+use super::aabb::Aabb;
+use super::bvh::{empty_node, f32_up, set_child, BoxRay, Node, WIDTH};
+
+/// Most surfaces a level indexes with a flat list (four 4-wide box groups).
+pub(crate) const FLAT_MAX: usize = 16;
+
+/// The boxes of up to [`FLAT_MAX`] surfaces, in groups of [`WIDTH`].
+#[derive(Debug)]
+pub(crate) struct FlatBoxes {
+    groups: Vec<Node>,
+}
+
+impl FlatBoxes {
+    /// Over `boxes` (none empty, at most [`FLAT_MAX`]); surface `k` is `boxes[k]`.
+    pub fn build(boxes: &[Aabb]) -> FlatBoxes {
+        debug_assert!(boxes.len() <= FLAT_MAX);
+        let groups = boxes
+            .chunks(WIDTH)
+            .enumerate()
+            .map(|(g, chunk)| {
+                let mut n = empty_node();
+                for (c, b) in chunk.iter().enumerate() {
+                    set_child(&mut n, c, b, (g * WIDTH + c) as u32, 1);
+                }
+                n
+            })
+            .collect();
+        FlatBoxes { groups }
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.groups.len() * std::mem::size_of::<Node>()
+    }
+
+    /// Calls `surface` for every surface whose box the ray enters before `t_max` (which
+    /// `surface` may shrink), nearest entry first; `surface` returns true to stop.
+    #[inline]
+    pub fn traverse(
+        &self,
+        ray: &BoxRay,
+        t_max: &mut f64,
+        mut surface: impl FnMut(usize, &mut f64) -> bool,
+    ) {
+        let mut t_max32 = f32_up(*t_max);
+        // Entry distance and surface of every box crossed, nearest first.
+        let mut crossed = [(0f32, 0u8); FLAT_MAX];
+        let mut n = 0;
+        for (g, group) in self.groups.iter().enumerate() {
+            let t = ray.test(group, t_max32);
+            for (c, &tc) in t.iter().enumerate() {
+                if tc < f32::INFINITY {
+                    let mut j = n;
+                    while j > 0 && crossed[j - 1].0 > tc {
+                        crossed[j] = crossed[j - 1];
+                        j -= 1;
+                    }
+                    crossed[j] = (tc, (g * WIDTH + c) as u8);
+                    n += 1;
+                }
+            }
+        }
+        for &(tc, k) in &crossed[..n] {
+            // Sorted: every box after this one is entered even later.
+            if tc > t_max32 {
+                return;
+            }
+            if surface(k as usize, t_max) {
+                return;
+            }
+            t_max32 = f32_up(*t_max);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn visits_every_crossed_box_once_nearest_first() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        for n in 1..=FLAT_MAX {
+            let boxes: Vec<Aabb> = (0..n)
+                .map(|_| {
+                    let c = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 4.0;
+                    let h = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 0.8;
+                    Aabb {
+                        min: c - h,
+                        max: c + h,
+                    }
+                })
+                .collect();
+            let flat = FlatBoxes::build(&boxes);
+            for _ in 0..50 {
+                let o = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 5.0 - 0.5;
+                let d = (DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 2.0 - 1.0).normalize();
+                let ray = BoxRay::new(o, d, 0.0, 100.0);
+                let mut seen = Vec::new();
+                let mut t_max = f64::INFINITY;
+                flat.traverse(&ray, &mut t_max, |k, _| {
+                    seen.push(k);
+                    false
+                });
+                let mut unique = seen.clone();
+                unique.sort_unstable();
+                unique.dedup();
+                assert_eq!(unique.len(), seen.len(), "a box visited twice");
+                for (k, b) in boxes.iter().enumerate() {
+                    if slab_entry(b, o, d).is_some() {
+                        assert!(seen.contains(&k), "box {k} crossed but not visited");
+                    }
+                }
+                // Nearest first: entry distances never decrease (within f32 rounding).
+                let entries: Vec<f64> = seen
+                    .iter()
+                    .map(|&k| slab_entry(&boxes[k], o, d).unwrap_or(0.0))
+                    .collect();
+                for w in entries.windows(2) {
+                    assert!(w[0] <= w[1] + 1e-5 * (1.0 + w[1].abs()), "{entries:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_shrinking_t_max_skips_farther_boxes_and_true_stops() {
+        // Three unit boxes along +x at 2, 4 and 6.
+        let boxes: Vec<Aabb> = [2.0, 4.0, 6.0]
+            .iter()
+            .map(|&x| Aabb {
+                min: DVec3::new(x, -0.5, -0.5),
+                max: DVec3::new(x + 1.0, 0.5, 0.5),
+            })
+            .collect();
+        let flat = FlatBoxes::build(&boxes);
+        let ray = BoxRay::new(DVec3::ZERO, DVec3::X, 0.0, 100.0);
+        let mut seen = Vec::new();
+        let mut t_max = f64::INFINITY;
+        flat.traverse(&ray, &mut t_max, |k, t| {
+            seen.push(k);
+            if k == 1 {
+                *t = 4.5;
+            }
+            false
+        });
+        assert_eq!(seen, vec![0, 1]);
+        let mut seen = Vec::new();
+        let mut t_max = f64::INFINITY;
+        flat.traverse(&ray, &mut t_max, |k, _| {
+            seen.push(k);
+            true
+        });
+        assert_eq!(seen, vec![0]);
+    }
+
+    /// Exact slab entry distance (clamped at 0), or None for a miss.
+    fn slab_entry(b: &Aabb, o: DVec3, d: DVec3) -> Option<f64> {
+        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+        for a in 0..3 {
+            let inv = 1.0 / d[a];
+            let (mut n, mut f) = ((b.min[a] - o[a]) * inv, (b.max[a] - o[a]) * inv);
+            if n > f {
+                std::mem::swap(&mut n, &mut f);
+            }
+            t0 = t0.max(n);
+            t1 = t1.min(f);
+        }
+        (t0 <= t1).then_some(t0)
+    }
+}
