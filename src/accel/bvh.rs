@@ -7,7 +7,7 @@
 
 use super::aabb::Aabb;
 use super::huge::HugeSlice;
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 
 /// Most primitives in one leaf.
 const MAX_LEAF: usize = 4;
@@ -82,7 +82,14 @@ pub(super) fn f32_down(x: f64) -> f32 {
 pub(super) fn f32_up(x: f64) -> f32 {
     let f = x as f32;
     if (f as f64) < x {
-        f.next_up()
+        // The next float up: one more unit in the last place away from zero for a positive
+        // `f` (and +0), one fewer towards zero for a negative one (`f` is finite here: an
+        // infinite or NaN `f` never compares below `x`).
+        if f.is_sign_positive() {
+            f32::from_bits(f.to_bits() + 1)
+        } else {
+            f32::from_bits(f.to_bits() - 1)
+        }
     } else {
         f
     }
@@ -92,35 +99,29 @@ impl BoxRay {
     /// `reach` bounds the distances the traversal can care about (the caller's `t_max`,
     /// clipped to the far side of the tree's bounds); it scales the direction's rounding.
     pub fn new(origin: DVec3, dir: DVec3, t_min: f64, reach: f64) -> BoxRay {
-        let mut r = BoxRay {
-            org_near: [0.0; 3],
-            org_far: [0.0; 3],
-            inv: [0.0; 3],
-            neg: [false; 3],
+        let o32 = origin.as_vec3();
+        let d32 = dir.as_vec3();
+        let error = (origin - o32.as_dvec3()).abs() + (dir - d32.as_dvec3()).abs() * reach;
+        // Doubled, and widened by 1e-6 before rounding to f32 (relative rounding 6e-8), so
+        // the f32 margin still covers the exact one.
+        let margin = ((error * 2.0 + DVec3::splat(1e-30)) * (1.0 + 1e-6)).as_vec3();
+        // Near plane: the origin moved away from the box; far plane: towards it. The sign
+        // bit, not `< 0`: a -0.0 component has an infinite reciprocal of the negative sign,
+        // so its slabs must be taken far side first too.
+        let toward = margin.copysign(d32);
+        let (near, far) = (o32 + toward, o32 - toward);
+        let inv = Vec3::ONE / d32;
+        BoxRay {
+            org_near: near.to_array(),
+            org_far: far.to_array(),
+            inv: inv.to_array(),
+            neg: [
+                d32.x.is_sign_negative(),
+                d32.y.is_sign_negative(),
+                d32.z.is_sign_negative(),
+            ],
             t_min: f32_down(t_min),
-        };
-        for a in 0..3 {
-            let o32 = origin[a] as f32;
-            let d32 = dir[a] as f32;
-            let margin = (origin[a] - o32 as f64).abs() + reach * (dir[a] - d32 as f64).abs();
-            // Doubled, and widened by 1e-6 before rounding to f32 (relative rounding
-            // 6e-8), so the f32 margin still covers the exact one.
-            let margin = ((margin * 2.0 + 1e-30) * (1.0 + 1e-6)) as f32;
-            // The sign bit, not `< 0`: a -0.0 component has an infinite reciprocal of the
-            // negative sign, so its slabs must be taken far side first too.
-            let neg = d32.is_sign_negative();
-            // Near plane: move the origin away from the box; far plane: towards it.
-            let (near, far) = if !neg {
-                (o32 + margin, o32 - margin)
-            } else {
-                (o32 - margin, o32 + margin)
-            };
-            r.org_near[a] = near;
-            r.org_far[a] = far;
-            r.inv[a] = 1.0 / d32;
-            r.neg[a] = neg;
         }
-        r
     }
 
     /// Entry distances of the children's boxes, or +inf for a miss.

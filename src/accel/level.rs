@@ -7,6 +7,7 @@ use super::flat::{FlatBoxes, FLAT_MAX};
 use crate::geom::hit::{IndexChain, MaterialRef, SceneId};
 use crate::geom::{Hit, Ray, Shape};
 use crate::scene::{ObjIndex, PrimType};
+use glam::DVec3;
 
 /// One surface of a level with what a hit on it reports.
 #[derive(Clone, Debug)]
@@ -25,6 +26,16 @@ enum Index {
     Tree(Bvh),
 }
 
+/// What a [`Level::trace`] carries from surface to surface. Simple shapes keep only
+/// (entry, t) until the end; nested ones give whole hits.
+struct Search<'a> {
+    ray: &'a Ray,
+    filter: Option<&'a dyn Fn(&Hit) -> bool>,
+    any: bool,
+    best_simple: Option<(usize, f64)>,
+    best_nested: Option<Hit>,
+}
+
 /// The surfaces of one scene in index order, with their index.
 #[derive(Debug)]
 pub struct Level {
@@ -32,6 +43,9 @@ pub struct Level {
     index: Index,
     pub(crate) scene: SceneId,
     bounds: Aabb,
+    /// Of `bounds`, kept for the per-ray reach of the box tests.
+    center: DVec3,
+    magnitude: f64,
     /// Instance/mesh levels below this one (0: only simple surfaces).
     pub(crate) depth: usize,
 }
@@ -39,7 +53,14 @@ pub struct Level {
 impl Level {
     pub(crate) fn build(entries: Vec<Entry>, scene: SceneId, depth: usize) -> Level {
         use rayon::prelude::*;
-        let boxes: Vec<Aabb> = entries.par_iter().map(|e| e.shape.bounds()).collect();
+        let boxes: Vec<Aabb> = entries.par_iter().map(|e| e.shape.cull_bounds()).collect();
+        // Reported bounds (the scene's size for offsets, caches and maps) are the shapes'
+        // own, which contain their cull boxes.
+        let bounds = entries
+            .iter()
+            .zip(&boxes)
+            .filter(|(_, b)| !b.is_empty())
+            .fold(Aabb::EMPTY, |u, (e, _)| u.union(e.shape.bounds()));
         // As the BVH does, surfaces with empty boxes (nothing to hit) are left out.
         let kept = boxes.iter().filter(|b| !b.is_empty()).count();
         if kept <= FLAT_MAX {
@@ -48,12 +69,13 @@ impl Level {
                 .zip(boxes)
                 .filter(|(_, b)| !b.is_empty())
                 .unzip();
-            let bounds = boxes.iter().fold(Aabb::EMPTY, |u, b| u.union(*b));
             return Level {
                 entries,
                 index: Index::Flat(FlatBoxes::build(&boxes)),
                 scene,
                 bounds,
+                center: bounds.center(),
+                magnitude: bounds.magnitude(),
                 depth,
             };
         }
@@ -64,12 +86,13 @@ impl Level {
             .iter()
             .filter_map(|&i| slots[i as usize].take())
             .collect();
-        let bounds = bvh.bounds.unwrap_or(Aabb::EMPTY);
         Level {
             entries,
             index: Index::Tree(bvh),
             scene,
             bounds,
+            center: bounds.center(),
+            magnitude: bounds.magnitude(),
             depth,
         }
     }
@@ -93,6 +116,54 @@ impl Level {
             Index::Tree(t) => t.memory_bytes(),
         };
         index + self.entries.len() * std::mem::size_of::<Entry>()
+    }
+
+    /// Tests entry `k` against the search's ray below `t_max`, keeping a nearer hit (and
+    /// shrinking `t_max` to it); true when an any-hit search can stop.
+    #[inline(always)]
+    fn visit(&self, k: usize, s: &mut Search, t_max: &mut f64) -> bool {
+        let e = &self.entries[k];
+        let ray = s.ray;
+        let nested = match &e.shape {
+            Shape::Instance(inst) => inst.intersect(ray, *t_max, e.prim, s.filter, s.any),
+            Shape::Mesh(m) => m.intersect(ray, *t_max, e.prim, self.scene, s.filter, s.any),
+            shape => {
+                let Some(mut t) = shape.intersect_simple(ray, *t_max) else {
+                    return false;
+                };
+                if let Some(f) = s.filter {
+                    // A rejected root can hide an accepted farther one (the far side of a
+                    // sphere): look again beyond it.
+                    let mut beyond = *ray;
+                    loop {
+                        if matches!(self.simple_hit(e, ray, t), Some(h) if f(&h)) {
+                            break;
+                        }
+                        beyond.t_min = t;
+                        match shape.intersect_simple(&beyond, *t_max) {
+                            Some(next) if next > t => t = next,
+                            _ => break,
+                        }
+                    }
+                    if beyond.t_min >= t {
+                        return false;
+                    }
+                }
+                *t_max = t;
+                s.best_simple = Some((k, t));
+                s.best_nested = None;
+                return s.any;
+            }
+        };
+        match nested {
+            Some(h) => {
+                *t_max = h.t;
+                s.best_nested = Some(h);
+                s.best_simple = None;
+                s.any
+            }
+            None => false,
+        }
     }
 
     fn simple_hit(&self, e: &Entry, ray: &Ray, t: f64) -> Option<Hit> {
@@ -125,83 +196,34 @@ impl Level {
         if self.entries.is_empty() {
             return None;
         }
-        // Simple shapes keep only (entry, t) until the end; nested ones give whole hits.
-        let mut best_simple: Option<(usize, f64)> = None;
-        let mut best_nested: Option<Hit> = None;
-        let mut t_best = t_max;
-        let mut visit = |range: std::ops::Range<usize>, t_max: &mut f64| {
-            for k in range {
-                let e = &self.entries[k];
-                match &e.shape {
-                    Shape::Instance(inst) => {
-                        if let Some(h) = inst.intersect(ray, *t_max, e.prim, filter, any) {
-                            *t_max = h.t;
-                            best_nested = Some(h);
-                            best_simple = None;
-                            if any {
-                                return true;
-                            }
-                        }
-                    }
-                    Shape::Mesh(m) => {
-                        if let Some(h) = m.intersect(ray, *t_max, e.prim, self.scene, filter, any) {
-                            *t_max = h.t;
-                            best_nested = Some(h);
-                            best_simple = None;
-                            if any {
-                                return true;
-                            }
-                        }
-                    }
-                    shape => {
-                        let Some(mut t) = shape.intersect_simple(ray, *t_max) else {
-                            continue;
-                        };
-                        if let Some(f) = filter {
-                            // A rejected root can hide an accepted farther one (the far side
-                            // of a sphere): look again beyond it.
-                            let mut beyond = *ray;
-                            loop {
-                                if matches!(self.simple_hit(e, ray, t), Some(h) if f(&h)) {
-                                    break;
-                                }
-                                beyond.t_min = t;
-                                match shape.intersect_simple(&beyond, *t_max) {
-                                    Some(next) if next > t => t = next,
-                                    _ => break,
-                                }
-                            }
-                            if beyond.t_min >= t {
-                                continue;
-                            }
-                        }
-                        *t_max = t;
-                        best_simple = Some((k, t));
-                        best_nested = None;
-                        if any {
-                            return true;
-                        }
-                    }
-                }
-            }
-            false
+        let mut search = Search {
+            ray,
+            filter,
+            any,
+            best_simple: None,
+            best_nested: None,
         };
+        let mut t_best = t_max;
         if self.entries.len() == 1 {
             // A lone surface (typically one big mesh): its own test culls as well as one box
             // would, so skip the tree (and its traversal set-up) altogether.
-            visit(0..1, &mut t_best);
+            self.visit(0, &mut search, &mut t_best);
         } else {
-            let mag = self.bounds.magnitude();
-            let reach = t_max.min(ray.origin.distance(self.bounds.center()) + mag * 2.0);
+            let reach = t_max.min(ray.origin.distance(self.center) + self.magnitude * 2.0);
             let box_ray = BoxRay::new(ray.origin, ray.dir, ray.t_min, reach);
             match &self.index {
-                Index::Flat(f) => f.traverse(&box_ray, &mut t_best, |k, t| visit(k..k + 1, t)),
-                Index::Tree(t) => t.traverse(&box_ray, &mut t_best, &mut visit),
+                Index::Flat(f) => {
+                    f.traverse(&box_ray, &mut t_best, |k, t| self.visit(k, &mut search, t))
+                }
+                Index::Tree(tree) => tree.traverse(&box_ray, &mut t_best, |range, t| {
+                    range.into_iter().any(|k| self.visit(k, &mut search, t))
+                }),
             }
         }
-        match best_simple {
+        // The whole hit is built (and a nested one moved) only here, once.
+        match search.best_simple {
             Some((k, t)) => self.simple_hit(&self.entries[k], ray, t),
-            None => best_nested,
+            None => search.best_nested,
         }
     }
 }

@@ -93,6 +93,15 @@ impl Shape {
         }
     }
 
+    /// The box an index culls with: [`Shape::bounds`], or a tighter one where the shape
+    /// has it (polygons).
+    pub fn cull_bounds(&self) -> Aabb {
+        match self {
+            Shape::Polygon(p) => p.cull_bounds(),
+            other => other.bounds(),
+        }
+    }
+
     /// For simple shapes: the distance of the nearest hit in `(ray.t_min, t_max)`.
     #[inline]
     pub fn intersect_simple(&self, ray: &Ray, t_max: f64) -> Option<f64> {
