@@ -6,7 +6,11 @@
 //! pmapbench knn MAP K QUERIES THREADS CACHE_BYTES
 //! pmapbench mem N K QUERIES THREADS        in-memory kd-tree baseline on the same photons
 //! pmapbench sizes N DIR                    bytes/photon of each encoding
+//! pmapbench digest MAP QUERIES CACHE_BYTES  fingerprint of mixed queries' full results
 //! ```
+//! `digest` runs kNN (k of 1 to 500, finite and infinite radii, with and without a direction
+//! filter) and radius searches and hashes every result's distance and decoded photon in
+//! order: two builds (or two formats) answer identically when their digests match.
 
 #[path = "../benches/support/baseline.rs"]
 mod baseline;
@@ -278,6 +282,56 @@ fn main() {
                 build(n, &path, parse_compression(c), 256);
                 let _ = std::fs::remove_file(&path);
             }
+        }
+        "digest" => {
+            let (nq, cache): (usize, usize) = (a(2).parse().unwrap(), a(3).parse().unwrap());
+            let map = PhotonMap::open(
+                a(1),
+                CacheOptions {
+                    budget_bytes: cache,
+                },
+            )
+            .expect("open");
+            let mut out = Neighbours::new();
+            let mut bytes = Vec::new();
+            let mut results = 0usize;
+            for (i, q) in queries(nq).into_iter().enumerate() {
+                let k = [1, 10, 50, 101, 500][i % 5];
+                let r2 = [f64::INFINITY, 0.01, 0.0004][i % 3];
+                let up = [0.0f32, 0.0, 1.0];
+                match i % 7 {
+                    0 => map.within_radius(q, r2.min(0.003), |_| true, &mut out),
+                    1 | 2 => map.knn(
+                        q,
+                        k,
+                        r2,
+                        |p| p.dir[0] * up[0] + p.dir[1] * up[1] + p.dir[2] * up[2] > 0.0,
+                        &mut out,
+                    ),
+                    _ => map.knn(q, k, r2, |_| true, &mut out),
+                }
+                .expect("query");
+                results += out.len();
+                for n in out.iter() {
+                    let p = &n.photon;
+                    bytes.extend_from_slice(&n.dist2.to_bits().to_le_bytes());
+                    p.pos
+                        .iter()
+                        .for_each(|c| bytes.extend_from_slice(&c.to_bits().to_le_bytes()));
+                    p.dir
+                        .iter()
+                        .for_each(|c| bytes.extend_from_slice(&c.to_bits().to_le_bytes()));
+                    p.flux
+                        .iter()
+                        .for_each(|c| bytes.extend_from_slice(&c.to_bits().to_le_bytes()));
+                    bytes.extend_from_slice(&p.source.to_le_bytes());
+                    bytes.push(p.flags);
+                }
+            }
+            println!(
+                "digest {:016x} over {nq} queries, {results} results",
+                radphoton_storage::checksum::checksum64(&bytes)
+            );
         }
         other => panic!("unknown command {other}; see the module doc"),
     }

@@ -7,13 +7,21 @@
 //! the sorted coordinate delta-codes well.
 //!
 //! Payload (what raw blocks store and the cache holds): the block's kd-tree, `2·groups − 1`
-//! nodes of [`GroupBounds`] in depth-first order (12 bytes: the high 16 of the 24 bits of
-//! the minimum and maximum quantised coordinates under the node, u16 LE; a node over groups
-//! `[g0, g1)` has its left child over `[g0, g0 + (g1−g0)/2)` right after it, its right
-//! child after the left subtree), then the groups, each of `n` photons as fields one after
-//! another: `n` 24-bit x, `n` y, `n` z, `n` RGBE fluxes, `n` direction+flags words, `n`
-//! sources (19 bytes per photon, the fields of [`PackedPhoton`]). A query's distance loop
-//! reads three dense coordinate arrays.
+//! boxes of [`GroupBounds`] (12 bytes: the high 16 of the 24 bits of the minimum and
+//! maximum quantised coordinates under a node, u16 LE), then the groups, each of `n`
+//! photons as fields one after another: `n` 24-bit x, `n` y, `n` z, `n` RGBE fluxes, `n`
+//! direction+flags words, `n` sources (19 bytes per photon, the fields of
+//! [`PackedPhoton`]). A query's distance loop reads three dense coordinate arrays.
+//!
+//! The tree's boxes are stored by *sibling pairs*: box 0 is the root's, then one 24-byte
+//! record per inner node holding its left child's box and its right child's box, so a
+//! descent reads one record per level and decides near and far from it. A node over
+//! groups `[g0, g1)` splits at `gl = g0 + (g1−g0)/2` ([`left_groups`]); records are numbered
+//! depth first: the root's is record 0, the left child's (when it is an inner node)
+//! record `r + 1`, the right child's record `r + (gl − g0)` (after the left subtree's
+//! `gl − g0 − 1` records). Record `r` is boxes `1 + 2r` (left) and `2 + 2r` (right)
+//! ([`TreeRecord`]). Format version 2 stored the same boxes one node after another depth
+//! first, so a right child lay a whole subtree away from its sibling.
 //!
 //! A compressed block stores its tree uncompressed, then one zstd frame of the groups, so a
 //! query prunes inside a block from the mapped file and decompresses (through the cache)
@@ -233,22 +241,54 @@ fn write_group(members: &[PackedPhoton], out: &mut Vec<u8>) {
         .for_each(|p| out.extend_from_slice(&p.source));
 }
 
-/// The tree node of each group's leaf, in group order.
-fn leaf_nodes(groups: usize) -> Vec<u32> {
-    fn rec(node: u32, g0: u32, g1: u32, out: &mut Vec<u32>) {
+/// Where each group's own box is stored in the tree (its index in the block's boxes), in
+/// group order.
+fn leaf_slots(groups: usize) -> Vec<u32> {
+    fn rec(slot: u32, record: u32, g0: u32, g1: u32, out: &mut Vec<u32>) {
         if g1 - g0 == 1 {
-            out.push(node);
+            out.push(slot);
         } else {
             let gl = g0 + left_groups((g1 - g0) as usize) as u32;
-            rec(node + 1, g0, gl, out);
-            rec(node + 2 * (gl - g0), gl, g1, out);
+            let (left, right) = TreeRecord::children(record, g0, gl);
+            rec(left.slot, left.record, g0, gl, out);
+            rec(right.slot, right.record, gl, g1, out);
         }
     }
     let mut out = Vec::with_capacity(groups);
     if groups > 0 {
-        rec(0, 0, groups as u32, &mut out);
+        rec(0, 0, 0, groups as u32, &mut out);
     }
     out
+}
+
+/// A node of a block's tree as a descent holds it: where its own box is stored (`slot`)
+/// and, for an inner node, the record holding its children's boxes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TreeRecord {
+    pub slot: u32,
+    pub record: u32,
+}
+
+impl TreeRecord {
+    /// The root: box 0, record 0.
+    pub const ROOT: TreeRecord = TreeRecord { slot: 0, record: 0 };
+
+    /// The children of the inner node with record `record` over groups `[g0, g1)` split at
+    /// `gl`: (left, right). A child over one group has no record of its own (its `record`
+    /// is then meaningless).
+    #[inline(always)]
+    pub fn children(record: u32, g0: u32, gl: u32) -> (TreeRecord, TreeRecord) {
+        (
+            TreeRecord {
+                slot: 1 + 2 * record,
+                record: record + 1,
+            },
+            TreeRecord {
+                slot: 2 + 2 * record,
+                record: record + (gl - g0),
+            },
+        )
+    }
 }
 
 /// The delta-coded, byte-plane shuffled form of a block's groups (see the module doc).
@@ -260,7 +300,7 @@ fn transform(nodes: &[GroupBounds], groups: &[u8], count: usize, group: usize) -
         group,
     };
     let mut planes = vec![0u8; groups.len()];
-    let leaves = leaf_nodes(view.groups());
+    let leaves = leaf_slots(view.groups());
     for (g, &leaf) in leaves.iter().enumerate() {
         let bounds = &view.nodes[leaf as usize];
         let (lo, axis) = (bounds.q_lo(), bounds.sort_axis());
@@ -307,7 +347,7 @@ pub fn untransform(
     // Written straight into each group's fields: planes are read sequentially.
     let mut out = vec![0u8; planes.len()];
     let plane = |p: usize| &planes[p * count..(p + 1) * count];
-    for (g, &leaf) in leaf_nodes(count.div_ceil(group)).iter().enumerate() {
+    for (g, &leaf) in leaf_slots(count.div_ceil(group)).iter().enumerate() {
         let bounds = nodes.get(leaf as usize)?;
         let (lo, axis) = (bounds.q_lo(), bounds.sort_axis());
         let start = g * group;
@@ -343,24 +383,34 @@ pub fn untransform(
     Some(out)
 }
 
-/// Appends the depth-first tree over `leaves` and returns the bounds of them all.
+/// Appends the tree over `leaves` (sibling-pair records, see the module doc) and returns
+/// the bounds of them all.
 fn emit_tree(leaves: &[([u32; 3], [u32; 3])], out: &mut Vec<u8>) -> ([u32; 3], [u32; 3]) {
-    let at = out.len();
-    out.extend_from_slice(&[0; GROUP_BYTES]);
-    let (lo, hi) = if leaves.len() == 1 {
-        leaves[0]
-    } else {
-        let (l, r) = leaves.split_at(left_groups(leaves.len()));
-        let (llo, lhi) = emit_tree(l, out);
-        let (rlo, rhi) = emit_tree(r, out);
-        (
-            [0, 1, 2].map(|a| llo[a].min(rlo[a])),
-            [0, 1, 2].map(|a| lhi[a].max(rhi[a])),
-        )
-    };
-    let b = GroupBounds::of(lo, hi);
-    out[at..at + GROUP_BYTES].copy_from_slice(bytemuck::bytes_of(&b));
-    (lo, hi)
+    fn rec(
+        leaves: &[([u32; 3], [u32; 3])],
+        at: TreeRecord,
+        boxes: &mut [GroupBounds],
+    ) -> ([u32; 3], [u32; 3]) {
+        let (lo, hi) = if leaves.len() == 1 {
+            leaves[0]
+        } else {
+            let split = left_groups(leaves.len());
+            let (l, r) = leaves.split_at(split);
+            let (left, right) = TreeRecord::children(at.record, 0, split as u32);
+            let (llo, lhi) = rec(l, left, boxes);
+            let (rlo, rhi) = rec(r, right, boxes);
+            (
+                [0, 1, 2].map(|a| llo[a].min(rlo[a])),
+                [0, 1, 2].map(|a| lhi[a].max(rhi[a])),
+            )
+        };
+        boxes[at.slot as usize] = GroupBounds::of(lo, hi);
+        (lo, hi)
+    }
+    let mut boxes = vec![GroupBounds::zeroed(); 2 * leaves.len() - 1];
+    let all = rec(leaves, TreeRecord::ROOT, &mut boxes);
+    out.extend_from_slice(bytemuck::cast_slice(&boxes));
+    all
 }
 
 /// A block's photons reordered so that each run of `group` is a leaf of a median-split
@@ -406,7 +456,7 @@ fn kd_order(recs: &[SpillRec], keys: &mut [(f64, u32)], group: usize) {
 /// The view of a block payload.
 #[derive(Clone, Copy)]
 pub struct BlockView<'a> {
-    /// The in-block kd-tree, depth first.
+    /// The in-block kd-tree's boxes, by sibling pairs (see the module doc).
     pub nodes: &'a [GroupBounds],
     /// The groups, field by field.
     data: &'a [u8],
@@ -575,7 +625,7 @@ mod tests {
             }
             // Photons inside a group are sorted along its widest axis.
             let view = BlockView::new(&raw.stored, n, group).unwrap();
-            for (g, &leaf) in leaf_nodes(view.groups()).iter().enumerate() {
+            for (g, &leaf) in leaf_slots(view.groups()).iter().enumerate() {
                 let axis = view.nodes[leaf as usize].sort_axis();
                 let gv = view.group(g);
                 assert!((1..gv.len()).all(|i| gv.quantised(i - 1)[axis] <= gv.quantised(i)[axis]));
@@ -583,5 +633,48 @@ mod tests {
         }
         // A stream of the wrong length is refused, not misread.
         assert!(untransform(&[], &[0; 5], 1, 8).is_none());
+    }
+
+    /// The sibling-pair layout: walking the tree from the root through
+    /// [`TreeRecord::children`] visits every stored box exactly once, each box covers its
+    /// children's, and a leaf's box is its group's photons' bounds.
+    #[test]
+    fn sibling_pair_records_cover_their_subtrees() {
+        for (n, group) in [(1, 8), (9, 8), (100, 8), (1000, 32), (777, 5)] {
+            let raw = encode_block(&recs(n), group, Compression::Raw).unwrap();
+            let view = BlockView::new(&raw.stored, n, group).unwrap();
+            let mut seen = vec![0u32; view.nodes.len()];
+            let within = |inner: &GroupBounds, outer: &GroupBounds| {
+                (0..3).all(|a| {
+                    outer.q_lo()[a] <= inner.q_lo()[a] && inner.q_hi()[a] <= outer.q_hi()[a]
+                })
+            };
+            let mut stack = vec![(TreeRecord::ROOT, 0u32, view.groups() as u32)];
+            while let Some((at, g0, g1)) = stack.pop() {
+                seen[at.slot as usize] += 1;
+                let bounds = view.nodes[at.slot as usize];
+                if g1 - g0 == 1 {
+                    let gv = view.group(g0 as usize);
+                    for i in 0..gv.len() {
+                        let q = gv.quantised(i);
+                        assert!(
+                            (0..3).all(|a| bounds.q_lo()[a] <= q[a] && q[a] <= bounds.q_hi()[a])
+                        );
+                    }
+                    continue;
+                }
+                let gl = g0 + left_groups((g1 - g0) as usize) as u32;
+                let (l, r) = TreeRecord::children(at.record, g0, gl);
+                assert_eq!(r.slot, l.slot + 1, "siblings are stored side by side");
+                assert!(within(&view.nodes[l.slot as usize], &bounds));
+                assert!(within(&view.nodes[r.slot as usize], &bounds));
+                stack.push((l, g0, gl));
+                stack.push((r, gl, g1));
+            }
+            assert!(
+                seen.iter().all(|&c| c == 1),
+                "n={n} group={group}: {seen:?}"
+            );
+        }
     }
 }

@@ -12,7 +12,7 @@
 //! MEAN_DISTANCE=d                             RMS distance of photons from the centre of gravity
 //! COMPRESSION=raw | zstd:L | zstd:L+shuffle
 //! BLOCKS=n
-//! RADPHOTON_PMAP_VERSION=2
+//! RADPHOTON_PMAP_VERSION=3
 //! <empty line>
 //! preamble   192 bytes  "RPHOTMAP", version u32, kind u8, compression u8, zstd level i8,
 //!                       shuffle u8, photon count u64, block count u64, photons per block u32,
@@ -26,7 +26,8 @@
 //! index      128 bytes per block: offset (from the first block) u64, stored length u32,
 //!                       payload length u32, photon count u32, reserved u32, checksum u64,
 //!                       frame origin 3×f64, frame step 3×f64, decoded bounds 6×f64
-//! blocks     stored block bytes, back to back (see `block`)
+//! blocks     stored block bytes, back to back (see `block`: the in-block tree by sibling
+//!                       pairs, then the groups field by field, zstd-compressed or not)
 //! footer     64 bytes: "RPHOTEND", version u32, reserved u32, preamble offset u64,
 //!                       file length u64, checksum of text header + preamble u64, checksum
 //!                       of nodes + index u64, checksum of the block checksums u64,
@@ -47,7 +48,11 @@ use crate::error::{io_err, Error, Result};
 use crate::photon::MapKind;
 
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 2;
+///
+/// Version 3 (session 5) stores each in-block tree by sibling pairs (see [`crate::block`]);
+/// version 2 had the same boxes node by node. Other versions are refused with
+/// [`Error::UnsupportedVersion`], which tells the user to rebuild the map with mkpmap.
+pub const VERSION: u32 = 3;
 const PREAMBLE_MAGIC: &[u8; 8] = b"RPHOTMAP";
 const FOOTER_MAGIC: &[u8; 8] = b"RPHOTEND";
 pub const PREAMBLE_BYTES: usize = 192;

@@ -11,15 +11,16 @@
 //! fill the heap from whichever block comes first; best first, the groups of neighbouring
 //! blocks are visited in one distance order (on 1e6 room photons: 140 instead of 255
 //! photons admitted per k = 50 query).
-//! The in-block trees are depth first, so a right child lies a subtree away from its
-//! parent: the descent prefetches the next level's right children and the coordinates of
-//! leaf groups two levels down (on 1e6 photons the right-child load was the hottest cache
-//! miss). Prefetches are hints only; results do not depend on them.
+//! The in-block trees store both children's boxes of a node in one record
+//! ([`crate::block`]), so a level costs one read; records are depth first, so a right
+//! child's record lies a subtree away: the descent prefetches it and the children's right
+//! children a level ahead, and the coordinates of leaf groups two levels down. Prefetches
+//! are hints only; results do not depend on them.
 //! The caller owns the result buffer ([`Neighbours`]), whose scratch vectors are reused:
 //! after the first few queries a search allocates nothing (on compressed maps a cache miss
 //! still allocates its block).
 
-use crate::block::left_groups;
+use crate::block::{left_groups, TreeRecord};
 use crate::codec::{u24, RECORD_BYTES};
 use crate::error::{Error, Result};
 use crate::map::{BlockBytes, PhotonMap};
@@ -136,7 +137,8 @@ fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 type Candidate = (f64, u32, u32);
 
 /// A queued subtree: a block-tree node (`block == BLOCK_TREE`, `node` its index) or a node
-/// of block `block`'s group tree over groups `[g0, g1)`; `d2` is its box's distance.
+/// of block `block`'s group tree over groups `[g0, g1)` (`node` the record of its children's
+/// boxes; unused for a single group); `d2` is its box's distance.
 #[derive(Debug, Clone, Copy)]
 struct Entry {
     d2: f64,
@@ -404,7 +406,7 @@ impl PhotonMap {
                 if node.block_count != 1 || !c.admits(e.d2) {
                     continue;
                 }
-                // The block's group tree starts at its root.
+                // The block's group tree starts at its root (record 0).
                 let b = node.first_block;
                 let groups = self.index[b as usize].count.div_ceil(group as u32);
                 e = Entry {
@@ -439,26 +441,36 @@ impl PhotonMap {
                     }
                 }
             };
-            // Down the group tree along the nearer child to a group.
+            // Down the group tree along the nearer child to a group. Each level reads one
+            // record: both children's boxes side by side.
+            let prefetch_record = |record: u32| {
+                let at = 1 + 2 * record as usize;
+                if let Some(pair) = nodes.get(at..at + 2) {
+                    prefetch(bytemuck::cast_slice(pair));
+                }
+            };
             while e.g1 - e.g0 > 1 {
                 let gl = e.g0 + left_groups((e.g1 - e.g0) as usize) as u32;
-                let (l, r) = (e.node + 1, e.node + 2 * (gl - e.g0));
-                // A right child lies a whole subtree away from its parent (depth-first
-                // layout): the children's right children are fetched a level ahead.
-                // Likewise the photons of leaves at most two levels down.
-                for (child, g0, n) in [(l, e.g0, gl - e.g0), (r, gl, e.g1 - gl)] {
+                let (lt, rt) = TreeRecord::children(e.node, e.g0, gl);
+                // The right child's record lies a whole left subtree away (the left's is
+                // next): it and both children's right children are fetched ahead, and
+                // the photons of leaves at most two levels down.
+                for (child, g0, n) in [(lt, e.g0, gl - e.g0), (rt, gl, e.g1 - gl)] {
                     if n <= 2 {
                         (g0..g0 + n).for_each(prefetch_group);
                     }
                     if n > 1 {
-                        let grandchild = child + 2 * left_groups(n as usize) as u32;
-                        if let Some(node) = nodes.get(grandchild as usize) {
-                            prefetch(bytemuck::bytes_of(node));
+                        prefetch_record(child.record);
+                        let nl = left_groups(n as usize) as u32;
+                        if n - nl > 1 {
+                            prefetch_record(child.record + nl);
                         }
                     }
                 }
-                let (llo, lhi) = nodes[l as usize].world_box(frame);
-                let (rlo, rhi) = nodes[r as usize].world_box(frame);
+                let (l, r) = (lt.record, rt.record);
+                let pair = &nodes[lt.slot as usize..rt.slot as usize + 1];
+                let (llo, lhi) = pair[0].world_box(frame);
+                let (rlo, rhi) = pair[1].world_box(frame);
                 let dl = box_dist2(&llo, &lhi, &at);
                 let dr = box_dist2(&rlo, &rhi, &at);
                 let left = Entry {

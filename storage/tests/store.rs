@@ -544,11 +544,12 @@ fn foreign_and_future_files_are_refused_with_a_reason() {
         open_err(&other),
         "MAP: not a radphoton photon map (its FORMAT is 32-bit_rle_rgbe)"
     );
-    // A map of format version 1 (before the 19-byte record) and a future version: the
-    // footer rewritten with a valid checksum, as such a file's own would be.
+    // Maps of format version 1 (before the 19-byte record) and 2 (before the sibling-pair
+    // trees) and a future version: the footer rewritten with a valid checksum, as such a
+    // file's own would be.
     let path = sample_map(dir.path(), Compression::Raw);
     let good = std::fs::read(&path).unwrap();
-    for version in [1u32, 3] {
+    for version in [1u32, 2, 4] {
         let mut b = good.clone();
         let f = b.len() - 64;
         b[f + 8..f + 12].copy_from_slice(&version.to_le_bytes());
@@ -557,7 +558,7 @@ fn foreign_and_future_files_are_refused_with_a_reason() {
         std::fs::write(&path, &b).unwrap();
         assert_eq!(
             open_err(&path),
-            format!("MAP: photon map format version {version} is not supported (this build reads version 2); rebuild the map with this mkpmap")
+            format!("MAP: photon map format version {version} is not supported (this build reads version 3); rebuild the map with this mkpmap")
         );
     }
 }
