@@ -76,23 +76,25 @@ pub struct GroupBounds {
 impl GroupBounds {
     /// The world box holding every decoded photon of the group (exact: dequantisation is
     /// monotone).
-    #[inline]
+    #[inline(always)]
     pub fn world_box(&self, frame: &Frame) -> ([f64; 3], [f64; 3]) {
         (frame.dequantise(self.q_lo()), frame.dequantise(self.q_hi()))
     }
 
     /// The lowest quantised coordinates the bounds allow.
-    #[inline]
+    #[inline(always)]
     pub fn q_lo(&self) -> [u32; 3] {
-        self.lo
-            .map(|b| (u16::from_le_bytes(b) as u32) << BOUND_SHIFT)
+        let v = |a: usize| (u16::from_le_bytes(self.lo[a]) as u32) << BOUND_SHIFT;
+        [v(0), v(1), v(2)]
     }
 
     /// The highest quantised coordinates the bounds allow.
-    #[inline]
+    #[inline(always)]
     pub fn q_hi(&self) -> [u32; 3] {
-        self.hi
-            .map(|b| ((u16::from_le_bytes(b) as u32) << BOUND_SHIFT) | ((1 << BOUND_SHIFT) - 1))
+        let v = |a: usize| {
+            ((u16::from_le_bytes(self.hi[a]) as u32) << BOUND_SHIFT) | ((1 << BOUND_SHIFT) - 1)
+        };
+        [v(0), v(1), v(2)]
     }
 
     /// The axis a group's photons are sorted along: the widest (the lowest on ties).
@@ -545,11 +547,41 @@ impl<'a> GroupView<'a> {
         &self.bytes[3 * a * self.n..3 * (a + 1) * self.n]
     }
 
+    /// The fluxes, directions and sources (what is read of the group's admitted photons).
+    #[inline]
+    pub fn fields_after_coords(&self) -> &'a [u8] {
+        &self.bytes[9 * self.n..]
+    }
+
     /// Axis `a`'s coordinates and one byte more (of the next field), so each can be read
     /// as 4 bytes.
     #[inline]
     pub fn coords_padded(&self, a: usize) -> &'a [u8] {
         &self.bytes[3 * a * self.n..3 * (a + 1) * self.n + 1]
+    }
+
+    /// Axis `a`'s coordinates, one 3-byte array per photon.
+    #[inline]
+    pub fn coord_triples(&self, a: usize) -> &'a [[u8; 3]] {
+        bytemuck::cast_slice(self.coords(a))
+    }
+
+    /// The photons' RGBE fluxes.
+    #[inline]
+    pub fn fluxes(&self) -> &'a [[u8; 4]] {
+        bytemuck::cast_slice(&self.bytes[9 * self.n..13 * self.n])
+    }
+
+    /// The photons' direction + flags words.
+    #[inline]
+    pub fn dir_flags(&self) -> &'a [[u8; 4]] {
+        bytemuck::cast_slice(&self.bytes[13 * self.n..17 * self.n])
+    }
+
+    /// The photons' source indices.
+    #[inline]
+    pub fn sources(&self) -> &'a [[u8; 2]] {
+        bytemuck::cast_slice(&self.bytes[17 * self.n..19 * self.n])
     }
 
     /// Photon `i`'s quantised position.
@@ -564,17 +596,16 @@ impl<'a> GroupView<'a> {
     /// Photon `i`'s record.
     #[inline(always)]
     pub fn packed(&self, i: usize) -> PackedPhoton {
-        let (n, b) = (self.n, self.bytes);
-        let field =
-            |offset: usize, width: usize| &b[offset * n + width * i..offset * n + width * (i + 1)];
-        let mut p = PackedPhoton::zeroed();
-        for a in 0..3 {
-            p.q[a].copy_from_slice(field(3 * a, 3));
+        PackedPhoton {
+            q: [
+                self.coord_triples(0)[i],
+                self.coord_triples(1)[i],
+                self.coord_triples(2)[i],
+            ],
+            flux: self.fluxes()[i],
+            dir_flags: self.dir_flags()[i],
+            source: self.sources()[i],
         }
-        p.flux.copy_from_slice(field(9, 4));
-        p.dir_flags.copy_from_slice(field(13, 4));
-        p.source.copy_from_slice(field(17, 2));
-        p
     }
 }
 
