@@ -20,7 +20,7 @@
 //! after the first few queries a search allocates nothing (on compressed maps a cache miss
 //! still allocates its block).
 
-use crate::block::{left_groups, TreeRecord};
+use crate::block::{left_groups, GroupBounds, TreeRecord};
 use crate::codec::{u24, PackedPhoton, RECORD_BYTES};
 use crate::error::{Error, Result};
 use crate::map::{BlockBytes, PhotonMap};
@@ -344,6 +344,7 @@ impl PhotonMap {
         let mut open: [(u32, Option<BlockBytes<'_>>); OPEN_BLOCKS] =
             std::array::from_fn(|_| (BLOCK_TREE, None));
         let mut next_open = 0;
+        let mut current: (u32, &[GroupBounds], Option<&[u8]>) = (BLOCK_TREE, &[], None);
         let root = &self.nodes[0];
         queue_push(
             queue,
@@ -420,11 +421,15 @@ impl PhotonMap {
             }
             let b = e.block as usize;
             // The tree is read from the mapped file in every encoding: blocks are
-            // decompressed only where a group is reached.
-            let nodes = self.block_tree(b)?;
+            // decompressed only where a group is reached. Consecutive entries are mostly of
+            // one block: its tree and (raw) groups are looked up once per run.
+            if current.0 != e.block {
+                current = (e.block, self.block_tree(b)?, self.mapped_groups(b));
+            }
+            let nodes = current.1;
             let frame = &self.index[b].frame;
             // Raw: from the mapped file; compressed: only a block this query holds open.
-            let mapped = self.mapped_groups(b).or_else(|| {
+            let mapped = current.2.or_else(|| {
                 open.iter()
                     .find(|o| o.0 == e.block)
                     .and_then(|o| o.1.as_deref())
