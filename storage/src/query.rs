@@ -11,16 +11,17 @@
 //! fill the heap from whichever block comes first; best first, the groups of neighbouring
 //! blocks are visited in one distance order (on 1e6 room photons: 140 instead of 255
 //! photons admitted per k = 50 query).
-//! The in-block trees are depth first, so a right child lies a subtree away from its
-//! parent: the descent prefetches the next level's right children and the coordinates of
-//! leaf groups two levels down (on 1e6 photons the right-child load was the hottest cache
-//! miss). Prefetches are hints only; results do not depend on them.
+//! The in-block trees store both children's boxes of a node in one record
+//! ([`crate::block`]), so a level costs one read; records are depth first, so a right
+//! child's record lies a subtree away: the descent prefetches it and the children's right
+//! children a level ahead, and the coordinates of leaf groups two levels down. Prefetches
+//! are hints only; results do not depend on them.
 //! The caller owns the result buffer ([`Neighbours`]), whose scratch vectors are reused:
 //! after the first few queries a search allocates nothing (on compressed maps a cache miss
 //! still allocates its block).
 
-use crate::block::left_groups;
-use crate::codec::{u24, RECORD_BYTES};
+use crate::block::{left_groups, GroupBounds, TreeRecord};
+use crate::codec::{u24, PackedPhoton, RECORD_BYTES};
 use crate::error::{Error, Result};
 use crate::map::{BlockBytes, PhotonMap};
 use crate::photon::Photon;
@@ -136,7 +137,8 @@ fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 type Candidate = (f64, u32, u32);
 
 /// A queued subtree: a block-tree node (`block == BLOCK_TREE`, `node` its index) or a node
-/// of block `block`'s group tree over groups `[g0, g1)`; `d2` is its box's distance.
+/// of block `block`'s group tree over groups `[g0, g1)` (`node` the record of its children's
+/// boxes; unused for a single group); `d2` is its box's distance.
 #[derive(Debug, Clone, Copy)]
 struct Entry {
     d2: f64,
@@ -342,6 +344,7 @@ impl PhotonMap {
         let mut open: [(u32, Option<BlockBytes<'_>>); OPEN_BLOCKS] =
             std::array::from_fn(|_| (BLOCK_TREE, None));
         let mut next_open = 0;
+        let mut current: (u32, &[GroupBounds], Option<&[u8]>) = (BLOCK_TREE, &[], None);
         let root = &self.nodes[0];
         queue_push(
             queue,
@@ -404,7 +407,7 @@ impl PhotonMap {
                 if node.block_count != 1 || !c.admits(e.d2) {
                     continue;
                 }
-                // The block's group tree starts at its root.
+                // The block's group tree starts at its root (record 0).
                 let b = node.first_block;
                 let groups = self.index[b as usize].count.div_ceil(group as u32);
                 e = Entry {
@@ -418,11 +421,15 @@ impl PhotonMap {
             }
             let b = e.block as usize;
             // The tree is read from the mapped file in every encoding: blocks are
-            // decompressed only where a group is reached.
-            let nodes = self.block_tree(b)?;
+            // decompressed only where a group is reached. Consecutive entries are mostly of
+            // one block: its tree and (raw) groups are looked up once per run.
+            if current.0 != e.block {
+                current = (e.block, self.block_tree(b)?, self.mapped_groups(b));
+            }
+            let nodes = current.1;
             let frame = &self.index[b].frame;
             // Raw: from the mapped file; compressed: only a block this query holds open.
-            let mapped = self.mapped_groups(b).or_else(|| {
+            let mapped = current.2.or_else(|| {
                 open.iter()
                     .find(|o| o.0 == e.block)
                     .and_then(|o| o.1.as_deref())
@@ -439,26 +446,36 @@ impl PhotonMap {
                     }
                 }
             };
-            // Down the group tree along the nearer child to a group.
+            // Down the group tree along the nearer child to a group. Each level reads one
+            // record: both children's boxes side by side.
+            let prefetch_record = |record: u32| {
+                let at = 1 + 2 * record as usize;
+                if let Some(pair) = nodes.get(at..at + 2) {
+                    prefetch(bytemuck::cast_slice(pair));
+                }
+            };
             while e.g1 - e.g0 > 1 {
                 let gl = e.g0 + left_groups((e.g1 - e.g0) as usize) as u32;
-                let (l, r) = (e.node + 1, e.node + 2 * (gl - e.g0));
-                // A right child lies a whole subtree away from its parent (depth-first
-                // layout): the children's right children are fetched a level ahead.
-                // Likewise the photons of leaves at most two levels down.
-                for (child, g0, n) in [(l, e.g0, gl - e.g0), (r, gl, e.g1 - gl)] {
+                let (lt, rt) = TreeRecord::children(e.node, e.g0, gl);
+                // The right child's record lies a whole left subtree away (the left's is
+                // next): it and both children's right children are fetched ahead, and
+                // the photons of leaves at most two levels down.
+                for (child, g0, n) in [(lt, e.g0, gl - e.g0), (rt, gl, e.g1 - gl)] {
                     if n <= 2 {
                         (g0..g0 + n).for_each(prefetch_group);
                     }
                     if n > 1 {
-                        let grandchild = child + 2 * left_groups(n as usize) as u32;
-                        if let Some(node) = nodes.get(grandchild as usize) {
-                            prefetch(bytemuck::bytes_of(node));
+                        prefetch_record(child.record);
+                        let nl = left_groups(n as usize) as u32;
+                        if n - nl > 1 {
+                            prefetch_record(child.record + nl);
                         }
                     }
                 }
-                let (llo, lhi) = nodes[l as usize].world_box(frame);
-                let (rlo, rhi) = nodes[r as usize].world_box(frame);
+                let (l, r) = (lt.record, rt.record);
+                let pair = &nodes[lt.slot as usize..rt.slot as usize + 1];
+                let (llo, lhi) = pair[0].world_box(frame);
+                let (rlo, rhi) = pair[1].world_box(frame);
                 let dl = box_dist2(&llo, &lhi, &at);
                 let dr = box_dist2(&rlo, &rhi, &at);
                 let left = Entry {
@@ -513,41 +530,55 @@ impl PhotonMap {
             };
             let view = self.view(b, bytes)?;
             let gv = view.group(e.g0 as usize);
-            let xyz = [gv.coords(0), gv.coords(1), gv.coords(2)];
+            // What the filter and the survivors read, fetched while the distances are
+            // computed (1e6 raw photons: 4 % less time).
+            prefetch(gv.fields_after_coords());
+            let [xs, ys, zs] = [0, 1, 2].map(|a| gv.coord_triples(a));
+            let (fluxes, dir_flags, sources) = (gv.fluxes(), gv.dir_flags(), gv.sources());
+            let first = e.g0 * group as u32;
             for c0 in (0..gv.len()).step_by(CHUNK) {
                 let c1 = (c0 + CHUNK).min(gv.len());
-                // Distances of the chunk first, in a loop over three dense coordinate
-                // arrays; rounded exactly as the decoded photon's position minus `at`.
+                // Distances of the chunk first, in a loop over three dense arrays of 3-byte
+                // coordinates (iterated: no per-photon bounds checks); rounded exactly as
+                // the decoded photon's position minus `at`.
                 let mut d2s = [0f64; CHUNK];
-                // Three dense arrays of 3-byte coordinates, read in exact chunks (no
-                // per-photon bounds checks); rounded exactly as the decoded photon's
-                // position minus `at`.
-                let coords = |a: usize| xyz[a][3 * c0..3 * c1].chunks_exact(3);
-                for (d2, ((x, y), z)) in d2s.iter_mut().zip(coords(0).zip(coords(1)).zip(coords(2)))
-                {
-                    let q = [
-                        u24([x[0], x[1], x[2]]),
-                        u24([y[0], y[1], y[2]]),
-                        u24([z[0], z[1], z[2]]),
-                    ];
+                let (xs, ys, zs) = (&xs[c0..c1], &ys[c0..c1], &zs[c0..c1]);
+                for (d2, ((x, y), z)) in d2s.iter_mut().zip(xs.iter().zip(ys).zip(zs)) {
+                    let q = [u24(*x), u24(*y), u24(*z)];
                     let dx = (frame.min[0] + q[0] as f64 * frame.scale[0]) - at[0];
                     let dy = (frame.min[1] + q[1] as f64 * frame.scale[1]) - at[1];
                     let dz = (frame.min[2] + q[2] as f64 * frame.scale[2]) - at[2];
                     *d2 = dx * dx + dy * dy + dz * dz;
                 }
-                for (i, &d2) in (c0..c1).zip(&d2s) {
+                // The admitted photons' fields, iterated alongside (no bounds checks, so
+                // what the filter does not read is never loaded once it is inlined).
+                let records = xs
+                    .iter()
+                    .zip(ys)
+                    .zip(zs)
+                    .zip(&fluxes[c0..c1])
+                    .zip(&dir_flags[c0..c1])
+                    .zip(&sources[c0..c1]);
+                for ((i, &d2), (((((x, y), z), flux), df), source)) in
+                    (c0 as u32..).zip(&d2s).zip(records)
+                {
                     if !c.admits(d2) {
                         continue;
                     }
                     stats.admitted += 1;
-                    // Decoded only for the filter: what it does not read is never
-                    // computed once inlined; kNN keeps the photon's place.
-                    let photon = gv.packed(i).decode(frame);
+                    let packed = PackedPhoton {
+                        q: [*x, *y, *z],
+                        flux: *flux,
+                        dir_flags: *df,
+                        source: *source,
+                    };
+                    let photon = packed.decode(frame);
                     if !filter(&photon) {
                         continue;
                     }
                     if KNN {
-                        c.insert(k, (d2, e.block, (e.g0 as usize * group + i) as u32));
+                        // kNN keeps the photon's place; only the k survivors are decoded.
+                        c.insert(k, (d2, e.block, first + i));
                     } else {
                         c.found.push(Neighbour { dist2: d2, photon });
                     }
