@@ -17,6 +17,7 @@
 
 use super::emission::{EmissionError, EmissionParams, EmissionPlan};
 use super::precompute;
+use super::replay::{Recorded, RecordedChunk};
 use super::trace::{Deposit, PathEnd, PathTracer};
 use super::{MapRequest, Slot, SLOTS, TARGET_TOLERANCE};
 use crate::material::ShadeParams;
@@ -461,10 +462,12 @@ fn distribute(
     let mut counted = 0u64;
     let mut prepasses = 0;
     let max_prepasses = params.max_prepasses.max(1);
+    // The prepass's deposits, replayed by the first storing pass (replay.rs).
+    let mut recorded = Recorded::default();
     while prepasses < max_prepasses {
         prepasses += 1;
         ctx.progress.planned.store(emitted, Ordering::Relaxed);
-        let c = count_range(ctx, counted, emitted);
+        let c = count_range(ctx, counted, emitted, &recorded);
         if ctx.cancelled() {
             return Err(DistribError::Interrupted);
         }
@@ -490,6 +493,8 @@ fn distribute(
         });
     }
     let prepass_emitted = counted;
+    recorded.seal();
+    let mut recorded = Some(recorded);
 
     // Emissions per slot, from the prepass rate.
     let mut emit = [0u64; SLOTS];
@@ -505,7 +510,10 @@ fn distribute(
         pass += 1;
         ctx.progress.pass.store(pass, Ordering::Relaxed);
         let planned = pending.iter().map(|&s| emit[s as usize]).max().unwrap_or(0);
-        let verdicts = store_pass(ctx, slots, &pending, &emit, pass);
+        // Only the first pass replays: later ones are rare rebuilds, traced afresh.
+        let replay = recorded.take();
+        let verdicts = store_pass(ctx, slots, &pending, &emit, pass, replay.as_ref());
+        drop(replay);
         let mut still = Vec::new();
         let mut failed = None;
         for (s, v) in verdicts {
@@ -608,8 +616,9 @@ fn sibling(path: &Path, suffix: &str) -> PathBuf {
     path.with_file_name(name)
 }
 
-/// Counts what paths `from..to` would store per slot.
-fn count_range(ctx: &Ctx<'_>, from: u64, to: u64) -> [u64; SLOTS] {
+/// Counts what paths `from..to` would store per slot, offering their accepted deposits to
+/// `record`.
+fn count_range(ctx: &Ctx<'_>, from: u64, to: u64, record: &Recorded) -> [u64; SLOTS] {
     let chunks = (to - from).div_ceil(CHUNK_PATHS);
     (0..chunks)
         .into_par_iter()
@@ -620,14 +629,18 @@ fn count_range(ctx: &Ctx<'_>, from: u64, to: u64) -> [u64; SLOTS] {
             if ctx.cancelled() {
                 return n;
             }
+            let mut chunk = RecordedChunk::new(lo);
             for i in lo..hi {
                 let end = ctx.tracer.trace(i, &mut |d: Deposit| {
                     if accepts(ctx, &d) {
                         n[d.slot as usize] += 1;
+                        chunk.deposit(d);
                     }
                 });
+                chunk.end_path(end);
                 note_end(ctx, end);
             }
+            record.offer(chunk);
             ctx.progress.emitted.fetch_add(hi - lo, Ordering::Relaxed);
             n
         })
@@ -676,7 +689,8 @@ enum Verdict {
 /// A slot whose paths are all traced, with its count and unfinished build.
 type Ended = (Slot, u64, MapBuilder);
 
-/// One storing pass over the pending slots; returns what became of each.
+/// One storing pass over the pending slots; returns what became of each. Paths found in
+/// `replay` are not traced again.
 ///
 /// Paths run in segments that end where some slot's emission ends (`emit`), so a map whose
 /// paths are all traced is settled (written, or discarded for a rebuild) on the pool while
@@ -688,6 +702,7 @@ fn store_pass(
     pending: &[Slot],
     emit: &[u64; SLOTS],
     pass: u32,
+    replay: Option<&Recorded>,
 ) -> Vec<(Slot, Result<Verdict, DistribError>)> {
     let mut verdicts = Vec::new();
     let mut builders: Vec<Option<MapBuilder>> = (0..SLOTS).map(|_| None).collect();
@@ -722,7 +737,7 @@ fn store_pass(
     for to in ends {
         let (settled, traced) = rayon::join(
             || settle_all(ctx, slots, std::mem::take(&mut ended), emit, pass),
-            || trace_segment(ctx, &builders, from, to, emit),
+            || trace_segment(ctx, &builders, from, to, emit, replay),
         );
         verdicts.extend(settled);
         for (c, t) in counts.iter_mut().zip(traced) {
@@ -741,13 +756,15 @@ fn store_pass(
     verdicts
 }
 
-/// Traces paths `from..to` into the builders of the slots that want them.
+/// Traces paths `from..to` (or replays them from `replay`) into the builders of the slots
+/// that want them.
 fn trace_segment(
     ctx: &Ctx<'_>,
     builders: &[Option<MapBuilder>],
     from: u64,
     to: u64,
     emit: &[u64; SLOTS],
+    replay: Option<&Recorded>,
 ) -> [u64; SLOTS] {
     let scale: [f64; SLOTS] = std::array::from_fn(|s| 1.0 / emit[s].max(1) as f64);
     let chunks = (to - from).div_ceil(CHUNK_PATHS);
@@ -763,7 +780,7 @@ fn trace_segment(
             let lo = from + c * CHUNK_PATHS;
             let hi = (lo + CHUNK_PATHS).min(to);
             for i in lo..hi {
-                let end = ctx.tracer.trace(i, &mut |d: Deposit| {
+                let mut store = |d: Deposit| {
                     let s = d.slot as usize;
                     if i >= emit[s] || !accepts(ctx, &d) {
                         return;
@@ -772,7 +789,11 @@ fn trace_segment(
                         sink.push(photon(&d, scale[s]));
                         n[s] += 1;
                     }
-                });
+                };
+                let end = match replay.and_then(|r| r.replay(i, &mut store)) {
+                    Some(end) => end,
+                    None => ctx.tracer.trace(i, &mut store),
+                };
                 note_end(ctx, end);
             }
             ctx.progress.emitted.fetch_add(hi - lo, Ordering::Relaxed);

@@ -120,6 +120,12 @@ struct Part {
     cos_sign: f64,
     /// Port primitive: photons start just behind it.
     port: Option<ObjIndex>,
+    /// Whether the cell's points need the inside-polygon test (see
+    /// [`Cell::needs_inside_test`]); set with `unit` once the plan is complete.
+    tested: bool,
+    /// `flux` over its channel mean, times the plan's mean flux for unpatterned local
+    /// sources (spotlights: without the mean), so photons need not recompute it.
+    unit: Rgb,
 }
 
 /// Every emitting partition of a scene (see the module docs).
@@ -272,6 +278,8 @@ impl EmissionPlan {
                                     },
                                     cos_sign: 1.0,
                                     port: None,
+                                    tested: true,
+                                    unit: Rgb::BLACK,
                                 });
                             }
                         }
@@ -321,6 +329,8 @@ impl EmissionPlan {
                                     },
                                     cos_sign: -port.side,
                                     port: Some(port.prim),
+                                    tested: true,
+                                    unit: Rgb::BLACK,
                                 });
                             }
                         }
@@ -380,6 +390,8 @@ impl EmissionPlan {
                                 },
                                 cos_sign: 1.0,
                                 port: None,
+                                tested: true,
+                                unit: Rgb::BLACK,
                             });
                             continue;
                         }
@@ -403,6 +415,8 @@ impl EmissionPlan {
                             dirs,
                             cos_sign: 1.0,
                             port: None,
+                            tested: true,
+                            unit: Rgb::BLACK,
                         });
                     }
                 }
@@ -468,6 +482,15 @@ impl EmissionPlan {
                 acc
             })
             .collect();
+        let mean = total.avg();
+        for part in &mut parts {
+            part.tested = part.cell.needs_inside_test(&shapes[part.shape]);
+            part.unit = match part.dirs {
+                Dirs::Cosine => part.flux.normalized_to_avg() * mean,
+                Dirs::Spot { .. } => part.flux.normalized_to_avg(),
+                Dirs::Pdf { .. } => Rgb::BLACK,
+            };
+        }
         Ok(EmissionPlan {
             shapes,
             pdfs,
@@ -526,12 +549,17 @@ impl EmissionPlan {
     ) -> Emitted {
         let part = &self.parts[self.partition_of(index)];
         let shape = &self.shapes[part.shape];
-        let (point, normal) = part.cell.point(shape, rng.gen(), rng.gen());
+        let (a, b) = (rng.gen(), rng.gen());
+        let (point, normal) = if part.tested {
+            part.cell.point(shape, a, b)
+        } else {
+            part.cell.point_untested(shape, a, b)
+        };
         let mean = self.total.avg();
         let (dir, flux) = match part.dirs {
             Dirs::Cosine => (
                 crate::sampling::cosine_hemisphere(normal, rng.gen(), rng.gen()),
-                part.flux.normalized_to_avg() * mean,
+                part.unit,
             ),
             Dirs::Spot {
                 aim,
@@ -544,7 +572,7 @@ impl EmissionPlan {
                 } else {
                     0.0
                 };
-                (dir, part.flux.normalized_to_avg() * (mean * w))
+                (dir, part.unit * (mean * w))
             }
             Dirs::Pdf {
                 index,

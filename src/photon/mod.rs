@@ -11,6 +11,8 @@
 //! * [`port`]: photon ports (`-apo`): distant sources emitting through windows.
 //! * [`precompute`]: the precomputed global map (irradiance from the nearest photons).
 //! * [`receiver`]: virtual receivers (`-aps`, `-apS`): antimatter that stores photons.
+//! * [`replay`]: the prepass's deposits, kept so the first storing pass need not trace
+//!   its first paths again.
 //!
 //! ```text
 //! let world = World::load(octree, &WorldOptions::default())?;
@@ -25,6 +27,7 @@ pub mod emission;
 pub mod port;
 pub mod precompute;
 pub mod receiver;
+pub mod replay;
 pub mod trace;
 pub mod volume;
 

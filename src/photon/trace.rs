@@ -249,7 +249,8 @@ impl<'w> PathTracer<'w> {
                         }
                     }
                 }
-                let Some(hit) = hit else {
+                // Borrowed, not moved: a `Hit` is large and moving it out is a copy per ray.
+                let Some(hit) = hit.as_ref() else {
                     return PathEnd::Escaped;
                 };
                 first.max_dist -= hit.t;
@@ -260,7 +261,7 @@ impl<'w> PathTracer<'w> {
                 if let Some(ext) = medium {
                     *flux *= ext.map(|k| (-k * hit.t).exp());
                 }
-                let mut frame = shading_frame(&hit, ray.dir);
+                let mut frame = shading_frame(hit, ray.dir);
                 let mut entry = self.world.material(hit.material);
                 if !self.world.is_plain(hit.material) {
                     // Patterns and textures change the frame; a mixture's value is the
@@ -268,7 +269,7 @@ impl<'w> PathTracer<'w> {
                     let ev = modifiers.get_or_insert_with(|| self.world.evaluator());
                     let b = self
                         .world
-                        .resolve_hit_one(&hit, &frame, travelled, rng.gen(), ev);
+                        .resolve_hit_one(hit, &frame, travelled, rng.gen(), ev);
                     frame = b.frame;
                     entry = b.entry;
                 }
@@ -298,7 +299,7 @@ impl<'w> PathTracer<'w> {
                         (e.material, in_medium.as_mut(), self.volume.as_ref())
                     {
                         let patterned = crate::render::medium::patterned_mist(
-                            self.world, mist, &hit, ray.dir, travelled,
+                            self.world, mist, hit, ray.dir, travelled,
                         );
                         let mist = patterned.as_ref().unwrap_or(mist);
                         m.cross_mist(mist, &[], frame.front(), &v.global);
@@ -362,7 +363,7 @@ impl<'w> PathTracer<'w> {
                         if flux.avg() <= 0.0 {
                             return PathEnd::Absorbed;
                         }
-                        if first.crosses_port(&hit, ray.dir, dir) {
+                        if first.crosses_port(hit, ray.dir, dir) {
                             // Straight through the port (a glass window): still emission.
                             first = FirstFlight::DONE;
                             *ray = hit.spawn_ray(dir);

@@ -65,6 +65,107 @@ impl Cell {
     pub fn centre(&self, shape: &SourceShape) -> (DVec3, DVec3) {
         self.point(shape, 0.5, 0.5)
     }
+
+    /// Whether [`Cell::point`] must test its candidates against the polygon: false for
+    /// curved shapes and for a polygon cell that lies wholly inside the polygon, farther
+    /// from every edge than rounding could matter (then its first candidate always passes).
+    pub fn needs_inside_test(&self, shape: &SourceShape) -> bool {
+        match shape {
+            SourceShape::Polygon { polygon, .. } => !self.clear_of_edges(shape, polygon),
+            _ => false,
+        }
+    }
+
+    /// [`Cell::point`] for a cell whose [`Cell::needs_inside_test`] is false: the same point,
+    /// without the inside test.
+    #[inline]
+    pub fn point_untested(&self, shape: &SourceShape, a: f64, b: f64) -> (DVec3, DVec3) {
+        let s = self.s0 + a * (self.s1 - self.s0);
+        let t = self.t0 + b * (self.t1 - self.t0);
+        surface_point(shape, s, t)
+    }
+
+    /// The cell's centre is inside `polygon` and the cell's parallelogram, in the projection
+    /// the polygon's inside test uses, is separated from every edge by more than a margin
+    /// far above rounding, so the test gives the same answer everywhere in the cell.
+    fn clear_of_edges(&self, shape: &SourceShape, polygon: &crate::geom::Polygon) -> bool {
+        let mid = surface_point(shape, 0.5 * (self.s0 + self.s1), 0.5 * (self.t0 + self.t1)).0;
+        if !polygon.contains(mid) {
+            return false;
+        }
+        let project = inside_test_projection(polygon.normal);
+        let corners = [
+            (self.s0, self.t0),
+            (self.s1, self.t0),
+            (self.s1, self.t1),
+            (self.s0, self.t1),
+        ]
+        .map(|(s, t)| project(surface_point(shape, s, t).0));
+        let vertices: Vec<[f64; 2]> = polygon.vertices.iter().map(|&v| project(v)).collect();
+        let scale = vertices
+            .iter()
+            .chain(corners.iter())
+            .flat_map(|p| p.iter())
+            .fold(0.0f64, |m, c| m.max(c.abs()));
+        // Rounding in the inside test and in the cell's points is ~1e-16 of the coordinates.
+        let margin = 1e-7 * scale.max(f64::MIN_POSITIVE);
+        let n = vertices.len();
+        (0..n).all(|k| {
+            let edge = [vertices[k], vertices[(k + 1) % n]];
+            separated(&corners, &edge, margin)
+        })
+    }
+}
+
+/// The 2D projection `Polygon::contains` uses: drop the normal's largest axis (ties as it
+/// breaks them), keep the next two in cyclic order.
+fn inside_test_projection(normal: DVec3) -> impl Fn(DVec3) -> [f64; 2] {
+    let a = normal.abs();
+    let axis = if a.x > a.y {
+        if a.x > a.z {
+            0
+        } else {
+            2
+        }
+    } else if a.y > a.z {
+        1
+    } else {
+        2
+    };
+    move |p: DVec3| [p[(axis + 1) % 3], p[(axis + 2) % 3]]
+}
+
+/// Whether the convex quadrilateral `quad` and the segment `edge` are apart by more than
+/// `margin` along one of the separating-axis candidates (the quadrilateral's edge normals
+/// and the segment's normal). Conservative: `false` may still mean apart.
+fn separated(quad: &[[f64; 2]; 4], edge: &[[f64; 2]; 2], margin: f64) -> bool {
+    let mut axes: Vec<[f64; 2]> = (0..4)
+        .map(|k| {
+            let (p, q) = (quad[k], quad[(k + 1) % 4]);
+            [q[1] - p[1], p[0] - q[0]]
+        })
+        .collect();
+    axes.push([edge[1][1] - edge[0][1], edge[0][0] - edge[1][0]]);
+    axes.iter().any(|&[x, y]| {
+        let len = (x * x + y * y).sqrt();
+        if !(len > 0.0) {
+            return false;
+        }
+        let along = |p: &[f64; 2]| (p[0] * x + p[1] * y) / len;
+        let (qmin, qmax) = quad
+            .iter()
+            .map(along)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        let (emin, emax) = edge
+            .iter()
+            .map(along)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        emin > qmax + margin || qmin > emax + margin
+    })
 }
 
 fn unit(h: u64) -> f64 {
@@ -229,6 +330,46 @@ mod tests {
             let (p, n) = c.point(&t, 0.3, 0.7);
             assert!(p.x + p.y <= 1.0 + 1e-9 && n.z.abs() > 0.99);
         }
+    }
+
+    #[test]
+    fn untested_cells_give_the_tested_points() {
+        // A square light (Cornell box) at 24 x 24 cells: the 22 x 22 inner ones are clear of
+        // the edges; the border cells touch an edge and keep the test.
+        let sq = polygon(&[
+            2.1, 2.1, 5.49, 2.1, 3.4, 5.49, 3.4, 3.4, 5.49, 3.4, 2.1, 5.49,
+        ]);
+        let cells = partition(&sq, 1.3 / 24.0);
+        assert_eq!(cells.len(), 24 * 24);
+        let untested = cells.iter().filter(|c| !c.needs_inside_test(&sq)).count();
+        assert_eq!(untested, 22 * 22);
+        // A triangle and a concave L (cells in its notch are outside, cells along the
+        // notch's edges need the test): wherever the test is skipped the point is the one
+        // the tested path gives, for corners and interior parameters alike.
+        let tri = polygon(&[0., 0., 0., 1., 0.3, 0.2, 0.2, 1., 0.1]);
+        let ell = polygon(&[
+            0., 0., 0., 2., 0., 0., 2., 1., 0., 1., 1., 0., 1., 2., 0., 0., 2., 0.,
+        ]);
+        for shape in [&sq, &tri, &ell] {
+            let cells = partition(shape, 0.07);
+            let mut skipped = 0;
+            for c in cells.iter().filter(|c| !c.needs_inside_test(shape)) {
+                skipped += 1;
+                for (a, b) in [(0.0, 0.0), (0.999_999, 0.999_999), (0.3, 0.8), (0.0, 0.5)] {
+                    assert_eq!(c.point(shape, a, b), c.point_untested(shape, a, b));
+                }
+            }
+            assert!(skipped > cells.len() / 2, "{skipped} of {}", cells.len());
+            assert!(skipped < cells.len());
+        }
+        // Curved shapes never test.
+        let sphere = SourceShape::Sphere {
+            centre: DVec3::ZERO,
+            radius: 1.0,
+        };
+        assert!(partition(&sphere, 0.5)
+            .iter()
+            .all(|c| !c.needs_inside_test(&sphere)));
     }
 
     #[test]
