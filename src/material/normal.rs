@@ -10,7 +10,7 @@
 use super::args::ArgCheck;
 use super::color::Rgb;
 use super::diffuse::DiffuseTerms;
-use super::frame::{tangent_basis, Oriented, ShadingFrame, FTINY};
+use super::frame::{cosine_direction, tangent_basis, Oriented, ShadingFrame, FTINY};
 use super::scatter::{
     lobe_samples, roulette, AmbientLobe, Medium, PhotonOutcome, PhotonPath, PhotonScatter,
     ShadeParams, SpawnKind, SpecularRay,
@@ -194,6 +194,58 @@ impl Normal {
         if !frame.front() && !params.backface_visible && !self.transmits() {
             return PhotonScatter::absorbed();
         }
+        if self.spec <= FTINY && !self.transmits() && !frame.has_texture() {
+            return self.scatter_photon_diffuse(frame, rng);
+        }
+        self.scatter_photon_general(frame, params, rng)
+    }
+
+    /// [`Normal::scatter_photon`] for a surface that is diffuse only (no specularity, no
+    /// transmission, no texture), the most common hit: the same arithmetic as the general
+    /// path for the terms that are not zero there, so the same photons.
+    fn scatter_photon_diffuse<R: Rng + ?Sized>(
+        &self,
+        frame: &ShadingFrame,
+        rng: &mut R,
+    ) -> PhotonScatter {
+        let mcolor = self.color * frame.pattern;
+        // The general path's diffuse weight: rdiff = 1 - trans - rspec with trans = 0; the
+        // specular and transmission weights before it add exactly zero to the roulette.
+        let rdiff = 1.0 - 0.0 - self.spec;
+        let weight = mcolor.avg() * rdiff.max(0.0);
+        let store = weight > FTINY;
+        let xi = rng.gen::<f64>();
+        if !(xi < weight.max(0.0)) {
+            return PhotonScatter {
+                store,
+                outcome: PhotonOutcome::Absorbed,
+            };
+        }
+        // `oriented(true)` without texture: the normal turned toward the ray.
+        let normal = if frame.rod() < 0.0 {
+            -frame.normal
+        } else {
+            frame.normal
+        };
+        PhotonScatter {
+            store,
+            outcome: PhotonOutcome::Scattered {
+                dir: cosine_direction(normal, rng.gen(), rng.gen()),
+                flux: mcolor.normalized_to_avg(),
+                path: PhotonPath::DiffuseReflection,
+                medium: Medium::Inherit,
+            },
+        }
+    }
+
+    /// [`Normal::scatter_photon`] for any surface (crate-visible so tests can hold the
+    /// diffuse fast path to it).
+    pub(crate) fn scatter_photon_general<R: Rng + ?Sized>(
+        &self,
+        frame: &ShadingFrame,
+        params: &ShadeParams,
+        rng: &mut R,
+    ) -> PhotonScatter {
         let s = self.prepare(frame, params, FTINY);
         let d = s.diffuse_terms();
         let (weights, store) = d.photon_weights(s.tspec);

@@ -140,3 +140,56 @@ fn regions_of_interest() {
     };
     assert!(s.contains(DVec3::new(0.6, 0.6, 0.0)) && !s.contains(DVec3::new(0.8, 0.8, 0.0)));
 }
+
+#[test]
+fn the_diffuse_fast_path_scatters_as_the_general_one() {
+    use crate::material::{Normal, NormalKind};
+    use crate::material::{Rgb, ShadingFrame};
+    use crate::sampling::{stream, uniform_sphere};
+    let params = ShadeParams {
+        backface_visible: true,
+        spec_threshold: 0.15,
+        spec_jitter: 1.0,
+        min_weight: 0.0,
+    };
+    let mut dirs = stream(3, 0, 0);
+    let mut fast_taken = 0;
+    for k in 0..4000u64 {
+        use rand::Rng;
+        // Plastic and metal, diffuse only or nearly (spec at or below FTINY), dark to
+        // over-bright colours, patterns, hits from both sides, a few with texture.
+        let kind = if k % 2 == 0 {
+            NormalKind::Plastic
+        } else {
+            NormalKind::Metal
+        };
+        let spec = [0.0, 1e-7, 1e-6, 0.05][(k % 4) as usize];
+        let rough = [0.0, 0.1][(k / 4 % 2) as usize];
+        let c = |r: &mut crate::sampling::SampleRng| r.gen::<f64>() * 1.2;
+        let color = Rgb::new(c(&mut dirs), c(&mut dirs), c(&mut dirs));
+        let m = Normal {
+            kind,
+            color,
+            spec,
+            rough,
+            trans: 0.0,
+            tspec: 0.0,
+        };
+        let dir = uniform_sphere(dirs.gen(), dirs.gen());
+        let normal = uniform_sphere(dirs.gen(), dirs.gen());
+        let mut frame = ShadingFrame::new(dir, normal);
+        if k % 7 == 0 {
+            frame = frame.with_pattern(Rgb::new(0.5, 2.0, 0.0));
+        }
+        if k % 11 == 0 {
+            frame = frame.with_pert(DVec3::new(0.01, -0.02, 0.0));
+        }
+        if spec <= 1e-6 && !frame.has_texture() {
+            fast_taken += 1;
+        }
+        let fast = m.scatter_photon(&frame, &params, &mut stream(9, 1, k));
+        let general = m.scatter_photon_general(&frame, &params, &mut stream(9, 1, k));
+        assert_eq!(fast, general, "case {k}");
+    }
+    assert!(fast_taken > 2000, "{fast_taken}");
+}
