@@ -136,6 +136,9 @@ pub struct EmissionPlan {
     parts: Vec<Part>,
     /// Cumulative channel-mean flux of `parts`.
     cdf: Vec<f64>,
+    /// Per equal slice of `[0, 1)`: a partition no later than the one any `u` in the slice
+    /// picks, where the search for it starts (see [`guide_table`]).
+    guide: Vec<u32>,
     total: Rgb,
     weyl_start: u64,
     /// How far behind a port photons start.
@@ -474,7 +477,7 @@ impl EmissionPlan {
         }
         let mut acc = 0.0;
         let mut total = Rgb::BLACK;
-        let cdf = parts
+        let cdf: Vec<f64> = parts
             .iter()
             .map(|p| {
                 acc += p.flux.avg();
@@ -482,6 +485,7 @@ impl EmissionPlan {
                 acc
             })
             .collect();
+        let guide = guide_table(&cdf);
         let mean = total.avg();
         for part in &mut parts {
             part.tested = part.cell.needs_inside_test(&shapes[part.shape]);
@@ -496,6 +500,7 @@ impl EmissionPlan {
             pdfs,
             parts,
             cdf,
+            guide,
             total,
             weyl_start: mix64(seed ^ 0x6570_6d69_7373_696f),
             behind: cube * 1e-7,
@@ -533,9 +538,14 @@ impl EmissionPlan {
             .wrapping_add(index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
         let u = (h >> 11) as f64 / (1u64 << 53) as f64;
         let x = u * self.cdf.last().copied().unwrap_or(0.0);
-        self.cdf
-            .partition_point(|&c| c <= x)
-            .min(self.parts.len() - 1)
+        // The first partition whose cumulative flux exceeds x (a binary search's answer),
+        // found by a short scan from the guide's conservative start.
+        let slice = ((u * self.guide.len() as f64) as usize).min(self.guide.len() - 1);
+        let mut i = self.guide[slice] as usize;
+        while i < self.cdf.len() && self.cdf[i] <= x {
+            i += 1;
+        }
+        i.min(self.parts.len() - 1)
     }
 
     /// The first ray of path `index`, its remaining random numbers from `rng`. `world` is
@@ -616,6 +626,21 @@ impl EmissionPlan {
             port: part.port,
         }
     }
+}
+
+/// The guide of [`EmissionPlan::partition_of`]: one slice of `[0, 1)` per partition, each
+/// starting at the first partition whose cumulative flux exceeds the slice's lower end,
+/// lowered by far more than rounding, so that no `x` drawn in the slice can belong to an
+/// earlier partition.
+fn guide_table(cdf: &[f64]) -> Vec<u32> {
+    let total = cdf.last().copied().unwrap_or(0.0);
+    let slices = cdf.len().max(1);
+    (0..slices)
+        .map(|b| {
+            let low = (b as f64 / slices as f64) * total * (1.0 - 1e-9);
+            cdf.partition_point(|&c| c <= low) as u32
+        })
+        .collect()
 }
 
 /// RADIANCE's FTINY: a glow radius below it is no radius.

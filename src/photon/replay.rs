@@ -57,6 +57,8 @@ pub struct Recorded {
     used: AtomicUsize,
     /// Sorted by `lo` once the prepass is done.
     sorted: Vec<RecordedChunk>,
+    /// No path at or beyond this was recorded.
+    end: u64,
 }
 
 impl Recorded {
@@ -80,6 +82,7 @@ impl Recorded {
         let mut chunks = std::mem::take(self.chunks.get_mut().unwrap_or_else(|e| e.into_inner()));
         chunks.append(&mut self.sorted);
         chunks.sort_unstable_by_key(|c| c.lo);
+        self.end = chunks.iter().map(RecordedChunk::hi).max().unwrap_or(0);
         self.sorted = chunks;
     }
 
@@ -91,6 +94,9 @@ impl Recorded {
     /// Hands path `index`'s recorded deposits to `deposit` and returns how it ended, or
     /// `None` when the path was not recorded (trace it).
     pub fn replay(&self, index: u64, deposit: &mut impl FnMut(Deposit)) -> Option<PathEnd> {
+        if index >= self.end {
+            return None;
+        }
         let k = self
             .sorted
             .partition_point(|c| c.lo <= index)

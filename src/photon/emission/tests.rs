@@ -312,3 +312,46 @@ fn a_local_glow_radius_bounds_the_first_flight() {
     let e = plan.emit(&w, 0, &mut rng, &mut None);
     assert_eq!(e.max_dist, f64::INFINITY);
 }
+
+#[test]
+fn the_guide_table_picks_what_a_binary_search_picks() {
+    // Uneven partition fluxes: a triangle's clipped cells (small border cells among full
+    // ones), a sphere's equal cells, and a sky's cube faces of very different flux.
+    let scenes = [
+        "void light l 0 0 3 1 1 1\nl polygon tri 0 0 9 0 0 1 1 0 1 0.3 0.9 1\n",
+        "void light l 0 0 3 1 2 3\nl sphere s 0 0 4 .5 .5 .5 .1\n",
+        "void light sun 0 0 3 1e6 1e6 1e6\nsun source s 0 0 4 .3 .2 1 .5\n",
+    ];
+    for text in scenes {
+        let w = with_floor(text);
+        let plan = EmissionPlan::build(&w, &[], &params(0.03, 50.0), 5).unwrap();
+        assert!(plan.partitions() > 10);
+        let total = *plan.cdf.last().unwrap();
+        let reference = |u: f64| {
+            let x = u * total;
+            plan.cdf
+                .partition_point(|&c| c <= x)
+                .min(plan.parts.len() - 1)
+        };
+        for index in 0..20_000u64 {
+            let h = plan
+                .weyl_start
+                .wrapping_add(index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let u = (h >> 11) as f64 / (1u64 << 53) as f64;
+            assert_eq!(plan.partition_of(index), reference(u), "index {index}");
+        }
+        // The slices' edges, where rounding could put x on either side.
+        let g = plan.guide.len();
+        for b in 0..g {
+            for u in [b as f64 / g as f64, (b as f64 / g as f64).next_up()] {
+                let slice = ((u * g as f64) as usize).min(g - 1);
+                let mut i = plan.guide[slice] as usize;
+                let x = u * total;
+                while i < plan.cdf.len() && plan.cdf[i] <= x {
+                    i += 1;
+                }
+                assert_eq!(i.min(plan.parts.len() - 1), reference(u));
+            }
+        }
+    }
+}
