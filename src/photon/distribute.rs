@@ -511,9 +511,7 @@ fn distribute(
         ctx.progress.pass.store(pass, Ordering::Relaxed);
         let planned = pending.iter().map(|&s| emit[s as usize]).max().unwrap_or(0);
         // Only the first pass replays: later ones are rare rebuilds, traced afresh.
-        let replay = recorded.take();
-        let verdicts = store_pass(ctx, slots, &pending, &emit, pass, replay.as_ref());
-        drop(replay);
+        let verdicts = store_pass(ctx, slots, &pending, &emit, pass, recorded.take());
         let mut still = Vec::new();
         let mut failed = None;
         for (s, v) in verdicts {
@@ -690,7 +688,7 @@ enum Verdict {
 type Ended = (Slot, u64, MapBuilder);
 
 /// One storing pass over the pending slots; returns what became of each. Paths found in
-/// `replay` are not traced again.
+/// `replay` are not traced again (it is freed once the pass is past them).
 ///
 /// Paths run in segments that end where some slot's emission ends (`emit`), so a map whose
 /// paths are all traced is settled (written, or discarded for a rebuild) on the pool while
@@ -702,7 +700,7 @@ fn store_pass(
     pending: &[Slot],
     emit: &[u64; SLOTS],
     pass: u32,
-    replay: Option<&Recorded>,
+    mut replay: Option<Recorded>,
 ) -> Vec<(Slot, Result<Verdict, DistribError>)> {
     let mut verdicts = Vec::new();
     let mut builders: Vec<Option<MapBuilder>> = (0..SLOTS).map(|_| None).collect();
@@ -737,8 +735,11 @@ fn store_pass(
     for to in ends {
         let (settled, traced) = rayon::join(
             || settle_all(ctx, slots, std::mem::take(&mut ended), emit, pass),
-            || trace_segment(ctx, &builders, from, to, emit, replay),
+            || trace_segment(ctx, &builders, from, to, emit, replay.as_ref()),
         );
+        if replay.as_ref().is_some_and(|r| to >= r.end()) {
+            replay = None;
+        }
         verdicts.extend(settled);
         for (c, t) in counts.iter_mut().zip(traced) {
             *c += t;

@@ -86,6 +86,11 @@ impl Recorded {
         self.sorted = chunks;
     }
 
+    /// No path at or beyond this index was recorded.
+    pub fn end(&self) -> u64 {
+        self.end
+    }
+
     /// Paths recorded in all.
     pub fn paths(&self) -> u64 {
         self.sorted.iter().map(|c| c.ends.len() as u64).sum()

@@ -69,7 +69,83 @@ pub fn key_and_sort(recs: &mut [SpillRec], key_box: &KeyBox) {
     for r in recs.iter_mut() {
         r.key = key_box.key(r.pos);
     }
-    recs.sort_unstable_by(SpillRec::full_cmp);
+    sort_full_order(recs);
+}
+
+/// Buckets this small are finished by comparison sorting.
+const RADIX_SMALL: usize = 64;
+
+/// Sorts keyed records into [`SpillRec::full_cmp`] order: an in-place most-significant-digit
+/// radix sort on the Morton key (8 bits a level, no extra memory), comparison sorting only
+/// small buckets and runs of equal keys. The order is total and records equal under it are
+/// identical, so the result is the comparison sort's, at a fraction of its comparisons.
+pub fn sort_full_order(recs: &mut [SpillRec]) {
+    radix_level(recs, 56);
+}
+
+/// [`sort_full_order`] with the top level's buckets sorted on the current rayon pool.
+pub fn par_sort_full_order(recs: &mut [SpillRec]) {
+    use rayon::prelude::*;
+    if recs.len() <= RADIX_SMALL {
+        recs.sort_unstable_by(SpillRec::full_cmp);
+        return;
+    }
+    let bounds = partition_by_digit(recs, 56);
+    let mut buckets = Vec::with_capacity(256);
+    let mut rest = recs;
+    for &(start, end) in bounds.iter() {
+        let (bucket, tail) = std::mem::take(&mut rest).split_at_mut(end - start);
+        buckets.push(bucket);
+        rest = tail;
+    }
+    buckets.into_par_iter().for_each(|b| radix_level(b, 48));
+}
+
+fn radix_level(recs: &mut [SpillRec], shift: u32) {
+    if recs.len() <= RADIX_SMALL {
+        recs.sort_unstable_by(SpillRec::full_cmp);
+        return;
+    }
+    let bounds = partition_by_digit(recs, shift);
+    for &(start, end) in bounds.iter() {
+        let bucket = &mut recs[start..end];
+        if shift == 0 {
+            // Equal keys: the rest of the order decides.
+            bucket.sort_unstable_by(SpillRec::full_cmp);
+        } else {
+            radix_level(bucket, shift - 8);
+        }
+    }
+}
+
+/// Permutes `recs` in place into buckets by the key's byte at `shift` (American flag
+/// sort); returns each bucket's range.
+fn partition_by_digit(recs: &mut [SpillRec], shift: u32) -> [(usize, usize); 256] {
+    let digit = |r: &SpillRec| ((r.key >> shift) & 0xff) as usize;
+    let mut counts = [0usize; 256];
+    for r in recs.iter() {
+        counts[digit(r)] += 1;
+    }
+    let mut bounds = [(0usize, 0usize); 256];
+    let mut acc = 0;
+    for (b, &c) in bounds.iter_mut().zip(counts.iter()) {
+        *b = (acc, acc + c);
+        acc += c;
+    }
+    let mut next: [usize; 256] = std::array::from_fn(|d| bounds[d].0);
+    for d in 0..256 {
+        let end = bounds[d].1;
+        while next[d] < end {
+            let b = digit(&recs[next[d]]);
+            if b == d {
+                next[d] += 1;
+            } else {
+                recs.swap(next[d], next[b]);
+                next[b] += 1;
+            }
+        }
+    }
+    bounds
 }
 
 /// A run on disk: sorted in `keyed_on`, or unsorted when `None`.
@@ -153,4 +229,74 @@ pub fn spill_dir(dir: &Path) -> Result<tempfile::TempDir> {
         .prefix(".radphoton-spill-")
         .tempdir_in(dir)
         .map_err(io_err(dir, "cannot create spill directory"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn records(n: usize, seed: u64, coarse: bool) -> Vec<SpillRec> {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        (0..n)
+            .map(|_| {
+                // Coarse positions collide in key and often in everything.
+                let c = |r: &mut rand_pcg::Pcg64Mcg| {
+                    if coarse {
+                        r.gen_range(0..4) as f64 * 0.25
+                    } else {
+                        r.gen::<f64>()
+                    }
+                };
+                SpillRec {
+                    key: 0,
+                    pos: [c(&mut rng), c(&mut rng), c(&mut rng)],
+                    flux: [rng.gen_range(0..3), 1, 2, 128],
+                    dir_flags: rng.gen_range(0..3),
+                    source: rng.gen_range(0..2),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn radix_order_is_the_comparison_order() {
+        let kb = KeyBox::new([0.0; 3], [1.0; 3]);
+        for (n, coarse) in [
+            (0, false),
+            (1, false),
+            (63, false),
+            (64, true),
+            (65, false),
+            (3000, true),
+            (20_000, false),
+            (20_000, true),
+        ] {
+            let mut a = records(n, n as u64 + 1, coarse);
+            for r in a.iter_mut() {
+                r.key = kb.key(r.pos);
+            }
+            let mut b = a.clone();
+            let mut c = a.clone();
+            b.sort_unstable_by(SpillRec::full_cmp);
+            sort_full_order(&mut a);
+            par_sort_full_order(&mut c);
+            assert_eq!(a, b, "{n} {coarse}");
+            assert_eq!(c, b, "{n} {coarse}");
+        }
+        // Keys that differ only in their lowest byte, and the highest bit pattern.
+        let mut d: Vec<SpillRec> = (0..500u64)
+            .map(|i| SpillRec {
+                key: (u64::MAX >> 1) - (i * 7919) % 256,
+                pos: [i as f64, 0.0, 0.0],
+                flux: [0; 4],
+                dir_flags: 0,
+                source: 0,
+            })
+            .collect();
+        let mut e = d.clone();
+        e.sort_unstable_by(SpillRec::full_cmp);
+        sort_full_order(&mut d);
+        assert_eq!(d, e);
+    }
 }
