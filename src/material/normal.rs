@@ -215,7 +215,8 @@ impl Normal {
         let weight = mcolor.avg() * rdiff.max(0.0);
         let store = weight > FTINY;
         let xi = rng.gen::<f64>();
-        if !(xi < weight.max(0.0)) {
+        // The roulette's `xi < acc` failing (the weight is never NaN after `max`).
+        if xi >= weight.max(0.0) {
             return PhotonScatter {
                 store,
                 outcome: PhotonOutcome::Absorbed,

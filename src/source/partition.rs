@@ -148,7 +148,7 @@ fn separated(quad: &[[f64; 2]; 4], edge: &[[f64; 2]; 2], margin: f64) -> bool {
     axes.push([edge[1][1] - edge[0][1], edge[0][0] - edge[1][0]]);
     axes.iter().any(|&[x, y]| {
         let len = (x * x + y * y).sqrt();
-        if !(len > 0.0) {
+        if len.is_nan() || len <= 0.0 {
             return false;
         }
         let along = |p: &[f64; 2]| (p[0] * x + p[1] * y) / len;
