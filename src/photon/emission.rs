@@ -120,6 +120,12 @@ struct Part {
     cos_sign: f64,
     /// Port primitive: photons start just behind it.
     port: Option<ObjIndex>,
+    /// Whether the cell's points need the inside-polygon test (see
+    /// [`Cell::needs_inside_test`]); set with `unit` once the plan is complete.
+    tested: bool,
+    /// `flux` over its channel mean, times the plan's mean flux for unpatterned local
+    /// sources (spotlights: without the mean), so photons need not recompute it.
+    unit: Rgb,
 }
 
 /// Every emitting partition of a scene (see the module docs).
@@ -130,6 +136,9 @@ pub struct EmissionPlan {
     parts: Vec<Part>,
     /// Cumulative channel-mean flux of `parts`.
     cdf: Vec<f64>,
+    /// Per equal slice of `[0, 1)`: a partition no later than the one any `u` in the slice
+    /// picks, where the search for it starts (see [`guide_table`]).
+    guide: Vec<u32>,
     total: Rgb,
     weyl_start: u64,
     /// How far behind a port photons start.
@@ -272,6 +281,8 @@ impl EmissionPlan {
                                     },
                                     cos_sign: 1.0,
                                     port: None,
+                                    tested: true,
+                                    unit: Rgb::BLACK,
                                 });
                             }
                         }
@@ -321,6 +332,8 @@ impl EmissionPlan {
                                     },
                                     cos_sign: -port.side,
                                     port: Some(port.prim),
+                                    tested: true,
+                                    unit: Rgb::BLACK,
                                 });
                             }
                         }
@@ -380,6 +393,8 @@ impl EmissionPlan {
                                 },
                                 cos_sign: 1.0,
                                 port: None,
+                                tested: true,
+                                unit: Rgb::BLACK,
                             });
                             continue;
                         }
@@ -403,6 +418,8 @@ impl EmissionPlan {
                             dirs,
                             cos_sign: 1.0,
                             port: None,
+                            tested: true,
+                            unit: Rgb::BLACK,
                         });
                     }
                 }
@@ -460,7 +477,7 @@ impl EmissionPlan {
         }
         let mut acc = 0.0;
         let mut total = Rgb::BLACK;
-        let cdf = parts
+        let cdf: Vec<f64> = parts
             .iter()
             .map(|p| {
                 acc += p.flux.avg();
@@ -468,11 +485,22 @@ impl EmissionPlan {
                 acc
             })
             .collect();
+        let guide = guide_table(&cdf);
+        let mean = total.avg();
+        for part in &mut parts {
+            part.tested = part.cell.needs_inside_test(&shapes[part.shape]);
+            part.unit = match part.dirs {
+                Dirs::Cosine => part.flux.normalized_to_avg() * mean,
+                Dirs::Spot { .. } => part.flux.normalized_to_avg(),
+                Dirs::Pdf { .. } => Rgb::BLACK,
+            };
+        }
         Ok(EmissionPlan {
             shapes,
             pdfs,
             parts,
             cdf,
+            guide,
             total,
             weyl_start: mix64(seed ^ 0x6570_6d69_7373_696f),
             behind: cube * 1e-7,
@@ -510,9 +538,14 @@ impl EmissionPlan {
             .wrapping_add(index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
         let u = (h >> 11) as f64 / (1u64 << 53) as f64;
         let x = u * self.cdf.last().copied().unwrap_or(0.0);
-        self.cdf
-            .partition_point(|&c| c <= x)
-            .min(self.parts.len() - 1)
+        // The first partition whose cumulative flux exceeds x (a binary search's answer),
+        // found by a short scan from the guide's conservative start.
+        let slice = ((u * self.guide.len() as f64) as usize).min(self.guide.len() - 1);
+        let mut i = self.guide[slice] as usize;
+        while i < self.cdf.len() && self.cdf[i] <= x {
+            i += 1;
+        }
+        i.min(self.parts.len() - 1)
     }
 
     /// The first ray of path `index`, its remaining random numbers from `rng`. `world` is
@@ -526,12 +559,17 @@ impl EmissionPlan {
     ) -> Emitted {
         let part = &self.parts[self.partition_of(index)];
         let shape = &self.shapes[part.shape];
-        let (point, normal) = part.cell.point(shape, rng.gen(), rng.gen());
+        let (a, b) = (rng.gen(), rng.gen());
+        let (point, normal) = if part.tested {
+            part.cell.point(shape, a, b)
+        } else {
+            part.cell.point_untested(shape, a, b)
+        };
         let mean = self.total.avg();
         let (dir, flux) = match part.dirs {
             Dirs::Cosine => (
                 crate::sampling::cosine_hemisphere(normal, rng.gen(), rng.gen()),
-                part.flux.normalized_to_avg() * mean,
+                part.unit,
             ),
             Dirs::Spot {
                 aim,
@@ -544,7 +582,7 @@ impl EmissionPlan {
                 } else {
                     0.0
                 };
-                (dir, part.flux.normalized_to_avg() * (mean * w))
+                (dir, part.unit * (mean * w))
             }
             Dirs::Pdf {
                 index,
@@ -588,6 +626,21 @@ impl EmissionPlan {
             port: part.port,
         }
     }
+}
+
+/// The guide of [`EmissionPlan::partition_of`]: one slice of `[0, 1)` per partition, each
+/// starting at the first partition whose cumulative flux exceeds the slice's lower end,
+/// lowered by far more than rounding, so that no `x` drawn in the slice can belong to an
+/// earlier partition.
+fn guide_table(cdf: &[f64]) -> Vec<u32> {
+    let total = cdf.last().copied().unwrap_or(0.0);
+    let slices = cdf.len().max(1);
+    (0..slices)
+        .map(|b| {
+            let low = (b as f64 / slices as f64) * total * (1.0 - 1e-9);
+            cdf.partition_point(|&c| c <= low) as u32
+        })
+        .collect()
 }
 
 /// RADIANCE's FTINY: a glow radius below it is no radius.
