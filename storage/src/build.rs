@@ -470,7 +470,7 @@ fn par_key_and_sort(recs: &mut [SpillRec], key_box: &KeyBox) {
     recs.par_iter_mut()
         .with_min_len(4096)
         .for_each(|r| r.key = key_box.key(r.pos));
-    recs.par_sort_unstable_by(SpillRec::full_cmp);
+    crate::spill::par_sort_full_order(recs);
 }
 
 /// The smallest record of a run, ordered for a min-heap.
