@@ -136,16 +136,19 @@ pub fn render<E>(
             let gap = row - top;
             if gap > 1 {
                 let xs: Vec<usize> = (0..xres).collect();
-                let columns: Vec<Vec<Rgb>> = run_units(cache, &xs, UNIT_PIXELS, WAVE_UNITS, |&x| {
-                    let mut col = vec![Rgb::BLACK; gap + 1];
-                    col[0] = above[x];
-                    col[gap] = line[x];
-                    sampler.fill(&mut col, 0, gap, |i| (x, top + i));
-                    col
-                });
+                let columns: Vec<(Vec<Rgb>, u64)> =
+                    run_units(cache, &xs, UNIT_PIXELS, WAVE_UNITS, |&x| {
+                        let mut col = vec![Rgb::BLACK; gap + 1];
+                        col[0] = above[x];
+                        col[gap] = line[x];
+                        let mut rays = 0;
+                        sampler.fill(&mut col, 0, gap, |i| (x, top + i), &mut rays);
+                        (col, rays)
+                    });
+                sampler.count(columns.iter().map(|c| c.1));
                 let mut between = vec![Rgb::BLACK; xres];
                 for i in 1..gap {
-                    for (b, col) in between.iter_mut().zip(&columns) {
+                    for (b, (col, _)) in between.iter_mut().zip(&columns) {
                         *b = col[i];
                     }
                     send(top + i, &between, &mut rows_done)?;
@@ -191,12 +194,18 @@ struct Sampler<'a> {
     tracer: &'a dyn RayTracer,
     camera: &'a Camera,
     opts: &'a PictureOptions,
+    /// Primary rays of the committed work: units count theirs in their results, since a
+    /// speculative unit may run twice (see `irrcache::run_units`).
     rays: AtomicU64,
 }
 
 impl Sampler<'_> {
-    /// Traces pixel (`x`, `row` from the top).
-    fn pixel(&self, x: usize, row: usize) -> Rgb {
+    fn count(&self, rays: impl Iterator<Item = u64>) {
+        self.rays.fetch_add(rays.sum(), Ordering::Relaxed);
+    }
+
+    /// Traces pixel (`x`, `row` from the top), adding the primary ray to `rays`.
+    fn pixel(&self, x: usize, row: usize, rays: &mut u64) -> Rgb {
         let o = self.opts;
         let index = (row * o.xres + x) as u64;
         let jitter = if o.jitter > 0.0 {
@@ -210,7 +219,7 @@ impl Sampler<'_> {
         let Some(view_ray) = self.camera.ray(px, py) else {
             return Rgb::BLACK; // outside a fisheye's circle
         };
-        self.rays.fetch_add(1, Ordering::Relaxed);
+        *rays += 1;
         let request = TraceRequest {
             irradiance_at_hit: o.irradiance,
             sample_index: index,
@@ -228,23 +237,28 @@ impl Sampler<'_> {
         let xres = self.opts.xres;
         let cache = self.tracer.irradiance_cache();
         let columns = grid(xres, step);
-        let samples: Vec<Rgb> = run_units(cache, &columns, UNIT_PIXELS, WAVE_UNITS, |&x| {
-            self.pixel(x, row)
+        let samples: Vec<(Rgb, u64)> = run_units(cache, &columns, UNIT_PIXELS, WAVE_UNITS, |&x| {
+            let mut rays = 0;
+            (self.pixel(x, row, &mut rays), rays)
         });
+        self.count(samples.iter().map(|s| s.1));
         let mut line = vec![Rgb::BLACK; xres];
-        for (&x, &c) in columns.iter().zip(&samples) {
+        for (&x, &(c, _)) in columns.iter().zip(&samples) {
             line[x] = c;
         }
         if step == 1 {
             return line;
         }
         let gaps: Vec<(usize, usize)> = columns.windows(2).map(|w| (w[0], w[1])).collect();
-        let filled: Vec<Vec<Rgb>> = run_units(cache, &gaps, UNIT_PIXELS, WAVE_UNITS, |&(a, b)| {
-            let mut seg = line[a..=b].to_vec();
-            self.fill(&mut seg, 0, b - a, |i| (a + i, row));
-            seg
-        });
-        for (w, seg) in columns.windows(2).zip(filled) {
+        let filled: Vec<(Vec<Rgb>, u64)> =
+            run_units(cache, &gaps, UNIT_PIXELS, WAVE_UNITS, |&(a, b)| {
+                let mut seg = line[a..=b].to_vec();
+                let mut rays = 0;
+                self.fill(&mut seg, 0, b - a, |i| (a + i, row), &mut rays);
+                (seg, rays)
+            });
+        self.count(filled.iter().map(|f| f.1));
+        for (w, (seg, _)) in columns.windows(2).zip(filled) {
             line[w[0]..=w[1]].copy_from_slice(&seg);
         }
         line
@@ -252,13 +266,15 @@ impl Sampler<'_> {
 
     /// Fills `seg[lo+1..hi]` from the known ends `seg[lo]`, `seg[hi]`: interpolated, or,
     /// where the ends differ too much, by tracing the middle and recursing.
-    /// `at(i)` is the pixel (column, row from top) of segment position `i`.
+    /// `at(i)` is the pixel (column, row from top) of segment position `i`; primary rays
+    /// are added to `rays`.
     fn fill(
         &self,
         seg: &mut [Rgb],
         lo: usize,
         hi: usize,
         at: impl Fn(usize) -> (usize, usize) + Copy,
+        rays: &mut u64,
     ) {
         if hi - lo <= 1 {
             return;
@@ -267,9 +283,9 @@ impl Sampler<'_> {
         if big_difference(a, b, self.opts.threshold) {
             let mid = (lo + hi) / 2;
             let (x, y) = at(mid);
-            seg[mid] = self.pixel(x, y);
-            self.fill(seg, lo, mid, at);
-            self.fill(seg, mid, hi, at);
+            seg[mid] = self.pixel(x, y, rays);
+            self.fill(seg, lo, mid, at, rays);
+            self.fill(seg, mid, hi, at, rays);
         } else {
             let n = (hi - lo) as f64;
             for (k, v) in seg[lo + 1..hi].iter_mut().enumerate() {

@@ -30,12 +30,12 @@ pub use file::CacheFileError;
 pub(crate) use gradient::{estimate, Hemisphere};
 pub use hessian::{principal_radii, HessianRadii, SampleMesh};
 pub use record::{Query, Record};
-pub use wave::run_units;
+pub use wave::{run_units, wave_stats, WaveStats};
 
 use crate::material::{Rgb, FTINY};
 use glam::DVec3;
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::RwLock;
 use store::Store;
 
@@ -163,6 +163,8 @@ pub struct IrradianceCache {
     loaded: AtomicU64,
     created: AtomicU64,
     interpolated: AtomicU64,
+    /// Set once a unit read every record (`-aw`): units stop starting early (`wave`).
+    speculation_off: AtomicBool,
 }
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
@@ -192,6 +194,7 @@ impl IrradianceCache {
             loaded: AtomicU64::new(0),
             created: AtomicU64::new(0),
             interpolated: AtomicU64::new(0),
+            speculation_off: AtomicBool::new(false),
         }
     }
 
@@ -227,28 +230,37 @@ impl IrradianceCache {
             accuracy: self.settings.accuracy,
             min_radius: self.settings.min_radius,
         };
-        let mut sum = self.read().sum(&q, true);
-        wave::with_unit_store(self.id, |local| {
-            let s = local.sum(&q, true);
+        let (mut sum, seen) = {
+            let global = self.read();
+            (global.sum(&q, true), global.len())
+        };
+        // Inside a unit: its own records, its lookup log and counters (see `wave`).
+        let in_unit = wave::with_unit(self.id, |unit| {
+            unit.note_lookup(&q, seen);
+            let s = unit.store.sum(&q, true);
             sum.value += s.value;
             sum.weight += s.weight;
+            unit.interpolated += (sum.weight > FTINY) as u64;
         });
         (sum.weight > FTINY).then(|| {
-            self.interpolated.fetch_add(1, Ordering::Relaxed);
+            if in_unit.is_none() {
+                self.interpolated.fetch_add(1, Ordering::Relaxed);
+            }
             sum.value / sum.weight
         })
     }
 
     /// Stores a new record: in the current unit's list inside a wave, else globally.
     pub fn insert(&self, record: Record) {
-        self.created.fetch_add(1, Ordering::Relaxed);
         let mut record = Some(record);
-        wave::with_unit_store(self.id, |local| {
+        wave::with_unit(self.id, |unit| {
             if let Some(r) = record.take() {
-                local.insert(r);
+                unit.created += 1;
+                unit.store.insert(r);
             }
         });
         if let Some(r) = record {
+            self.created.fetch_add(1, Ordering::Relaxed);
             self.write().insert(r);
         }
     }
@@ -261,8 +273,9 @@ impl IrradianceCache {
             return av;
         }
         let (mut sum, mut n) = self.read().log_average();
-        wave::with_unit_store(self.id, |local| {
-            let (s, c) = local.log_average();
+        wave::with_unit(self.id, |unit| {
+            unit.note_full_read();
+            let (s, c) = unit.store.log_average();
             sum += s;
             n += c;
         });

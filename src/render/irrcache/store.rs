@@ -119,10 +119,14 @@ impl Store {
             node = kids + branch;
             s = half;
         }
+        // Appended, never moved: the terms of older records keep their order in `sum`,
+        // which speculative waves rely on (see `wave`).
         self.nodes[node].items.push(id);
     }
 
     /// The weighted sum of the records valid at `q` (with or without their gradients).
+    /// Only records whose `weight_at(q)` is `Some` add a term (`wave` validates
+    /// speculative units by that test).
     pub fn sum(&self, q: &Query, with_gradients: bool) -> Sum {
         let mut sum = Sum::default();
         self.visit(0, self.origin, self.size, q, with_gradients, &mut sum);

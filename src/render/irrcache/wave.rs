@@ -1,47 +1,175 @@
-//! Waves of work units: how drivers keep the cache deterministic on any thread count.
+//! Waves of work units: how drivers keep the cache deterministic on any thread count, and
+//! keep every thread busy while they do.
 //!
-//! A unit's records live in a thread-local stack of stores while the unit runs (a stack,
-//! so a unit that rayon nests inside another while it waits keeps its own), and are
-//! handed back with the unit's results; [`run_units`] merges them into the global cache
-//! after each wave, in unit order.
+//! # The definition
+//!
+//! [`run_units`] cuts the items into *units* (a few pixels or rays, traced in order) and
+//! the units into *waves*. A unit of wave `w` sees the global cache as it stands after the
+//! waves before `w` (nothing of its own wave's other units) plus the records it makes
+//! itself; after wave `w` its units' records are merged in unit order. Unit and wave sizes
+//! do not depend on the thread count, so neither do the records, the pixels or the
+//! statistics. That is what "the result" means below.
+//!
+//! # Speculation with validation
+//!
+//! A barrier after each wave would leave a thread idle whenever one unit of the wave makes
+//! records (expensive) and the rest interpolate (cheap). So threads do not wait: a unit of
+//! a later wave starts early against the records it can see, *speculatively*, and logs
+//! every cache lookup it makes ([`Query`] and how many global records existed then). When
+//! the wave before it has been merged, the unit is exact if none of the records it could
+//! not see is valid at any of its logged lookups (the record's own validity test,
+//! [`Record::weight_at`]); otherwise it is rerun, now exactly. Why an exact speculative
+//! unit computed the same bits:
+//!
+//! * `Store::sum` adds a term only for a record whose `weight_at` is `Some` (the check here
+//!   is that, or stricter), and the store's octree appends a record to one node's list and
+//!   never moves it, so the terms of the records the unit saw are added in the same order
+//!   with or without the later ones: the sums are bit-identical, so are the lookups, and a
+//!   unit's work depends on the cache through its lookups only.
+//! * The one other reader, `average_value` (`-aw` > 0), reads every record: a speculative
+//!   unit that calls it is marked unverifiable and rerun, and the cache stops speculating.
+//!
+//! Scheduling: each thread takes the next unit in order (reruns first) as long as its wave
+//! is at most [`LOOKAHEAD_WAVES`] past the oldest unmerged one, and the thread that
+//! finishes a unit validates and merges every wave that is complete. No thread ever blocks:
+//! a worker with nothing to take returns, and the one that unblocks work spawns workers
+//! again, so a unit that rayon nests inside another (while it waits) cannot deadlock. On
+//! one thread every unit starts with the waves before it merged, so nothing is speculative.
+//!
+//! A unit's new records and counters (records made, lookups interpolated) live in a
+//! thread-local stack of [`UnitScope`]s while it runs (a stack, so a unit nested inside
+//! another keeps its own) and are committed with its wave: a rerun unit's first attempt
+//! counts nothing, and the cache's statistics stay those of the definition. Drivers that
+//! count work of their own (rpict's rays) return it in their results for the same reason.
 
+use super::record::{Query, Record};
 use super::store::Store;
 use super::IrradianceCache;
 use rayon::prelude::*;
 use std::cell::RefCell;
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, MutexGuard};
+
+/// How many waves past the oldest unmerged one a unit may start. More lets a thread run
+/// further ahead of a slow unit, but a unit that starts earlier misses more records and
+/// is rerun more often (measured in docs/irrcache.md, "Speculative waves").
+pub const LOOKAHEAD_WAVES: usize = 2;
+
+/// A running unit's private state.
+pub(super) struct UnitScope {
+    cache_id: u64,
+    /// The unit's new records.
+    pub store: Store,
+    /// For a speculative unit: every lookup, and the global record count it saw.
+    log: Option<Vec<(Query, usize)>>,
+    /// The unit read something validation cannot check (`-aw`).
+    unverifiable: bool,
+    /// Records made and lookups interpolated, counted when the unit is committed.
+    pub created: u64,
+    pub interpolated: u64,
+}
+
+impl UnitScope {
+    /// Notes a lookup of `q` that saw the first `seen` global records.
+    pub fn note_lookup(&mut self, q: &Query, seen: usize) {
+        if let Some(log) = &mut self.log {
+            log.push((*q, seen));
+        }
+    }
+
+    /// Notes a read of every record (the `-aw` average), which no log can validate.
+    pub fn note_full_read(&mut self) {
+        if self.log.is_some() {
+            self.unverifiable = true;
+        }
+    }
+
+    /// Whether the unit would have computed the same with `records` (the global records
+    /// of the waves before its own) in the cache.
+    fn is_exact(&self, records: &[Record]) -> bool {
+        !self.unverifiable && self.log.as_deref().is_none_or(|l| log_is_exact(l, records))
+    }
+}
+
+/// Whether no record a logged lookup did not see (`records[seen..]`) is valid at it.
+pub(super) fn log_is_exact(log: &[(Query, usize)], records: &[Record]) -> bool {
+    log.iter().all(|(q, seen)| {
+        records
+            .get(*seen..)
+            .is_none_or(|unseen| unseen.iter().all(|r| r.weight_at(q).is_none()))
+    })
+}
 
 thread_local! {
-    /// The running units on this thread: (cache id, the unit's new records).
-    static UNITS: RefCell<Vec<(u64, Store)>> = const { RefCell::new(Vec::new()) };
+    /// The running units on this thread, innermost last.
+    static UNITS: RefCell<Vec<UnitScope>> = const { RefCell::new(Vec::new()) };
 }
 
-/// Calls `f` with the store of the innermost running unit of cache `id`, if the
-/// innermost unit on this thread belongs to it.
-pub(super) fn with_unit_store(id: u64, f: impl FnOnce(&mut Store)) {
-    UNITS.with(|u| {
-        if let Some((uid, store)) = u.borrow_mut().last_mut() {
-            if *uid == id {
-                f(store);
-            }
-        }
-    });
+/// Calls `f` with the innermost running unit on this thread if it belongs to cache `id`;
+/// `None` (without calling `f`) otherwise.
+pub(super) fn with_unit<R>(id: u64, f: impl FnOnce(&mut UnitScope) -> R) -> Option<R> {
+    UNITS.with(|u| match u.borrow_mut().last_mut() {
+        Some(scope) if scope.cache_id == id => Some(f(scope)),
+        _ => None,
+    })
 }
 
-/// Runs `f` as one unit of `cache`: returns its result and the records it made.
-fn in_unit<T>(cache: &IrradianceCache, f: impl FnOnce() -> T) -> (T, Store) {
-    UNITS.with(|u| u.borrow_mut().push((cache.id, cache.unit_store())));
+/// Pops the unit pushed by [`in_unit`] if its work panics, so that the thread's stack
+/// stays right for whatever rayon runs on it next.
+struct PopOnUnwind;
+
+impl Drop for PopOnUnwind {
+    fn drop(&mut self) {
+        UNITS.with(|u| u.borrow_mut().pop());
+    }
+}
+
+/// Runs `f` as one unit of `cache`: returns its result and its scope.
+fn in_unit<T>(cache: &IrradianceCache, speculative: bool, f: impl FnOnce() -> T) -> (T, UnitScope) {
+    let fresh = || UnitScope {
+        cache_id: cache.id,
+        store: cache.unit_store(),
+        log: speculative.then(Vec::new),
+        unverifiable: false,
+        created: 0,
+        interpolated: 0,
+    };
+    UNITS.with(|u| u.borrow_mut().push(fresh()));
+    let guard = PopOnUnwind;
     let out = f();
-    let store = UNITS
-        .with(|u| u.borrow_mut().pop())
-        .map(|(_, s)| s)
-        .unwrap_or_else(|| cache.unit_store());
-    (out, store)
+    std::mem::forget(guard);
+    let scope = UNITS.with(|u| u.borrow_mut().pop()).unwrap_or_else(fresh);
+    (out, scope)
+}
+
+/// What the wave scheduler did (over the whole process): units committed, of which
+/// speculative, and speculative runs that had to be rerun.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WaveStats {
+    pub units: u64,
+    pub speculative: u64,
+    pub reruns: u64,
+}
+
+static UNITS_RUN: AtomicU64 = AtomicU64::new(0);
+static SPECULATIVE: AtomicU64 = AtomicU64::new(0);
+static RERUNS: AtomicU64 = AtomicU64::new(0);
+
+/// The scheduler's counts so far in this process (for measurements; they depend on
+/// timing, unlike everything else here).
+pub fn wave_stats() -> WaveStats {
+    WaveStats {
+        units: UNITS_RUN.load(Ordering::Relaxed),
+        speculative: SPECULATIVE.load(Ordering::Relaxed),
+        reruns: RERUNS.load(Ordering::Relaxed),
+    }
 }
 
 /// Maps `f` over `items` in parallel, results in item order. With a cache, the items are
 /// cut into units of `unit` items (traced in order within a unit) and waves of
-/// `units_per_wave` units; neither depends on the thread count, so neither does the
-/// result. Without a cache this is a plain parallel map.
+/// `units_per_wave` units, run as the module doc says; neither size depends on the thread
+/// count, so neither does the result. Without a cache this is a plain parallel map.
 pub fn run_units<I, T, F>(
     cache: Option<&IrradianceCache>,
     items: &[I],
@@ -57,20 +185,502 @@ where
     let Some(cache) = cache else {
         return items.par_iter().map(&f).collect();
     };
-    let unit = unit.max(1);
-    let wave = unit.saturating_mul(units_per_wave.max(1));
-    let mut out = Vec::with_capacity(items.len());
-    for wave_items in items.chunks(wave) {
-        let done: Vec<(Vec<T>, Store)> = wave_items
-            .par_chunks(unit)
-            .map(|u| in_unit(cache, || u.iter().map(&f).collect()))
-            .collect();
-        let mut stores = Vec::with_capacity(done.len());
-        for (results, store) in done {
-            out.extend(results);
-            stores.push(store);
+    let plan = Plan::new(items.len(), unit, units_per_wave, LOOKAHEAD_WAVES);
+    schedule(cache, items, plan, Order::InOrder, &f).0
+}
+
+/// How the items divide, and how far units may run ahead.
+#[derive(Clone, Copy, Debug)]
+struct Plan {
+    items: usize,
+    unit: usize,
+    per_wave: usize,
+    units: usize,
+    lookahead: usize,
+}
+
+impl Plan {
+    fn new(items: usize, unit: usize, per_wave: usize, lookahead: usize) -> Plan {
+        let unit = unit.max(1);
+        Plan {
+            items,
+            unit,
+            per_wave: per_wave.max(1),
+            units: items.div_ceil(unit),
+            lookahead,
         }
-        cache.merge(stores);
     }
-    out
+
+    fn wave(&self, unit: usize) -> usize {
+        unit / self.per_wave
+    }
+
+    fn waves(&self) -> usize {
+        self.units.div_ceil(self.per_wave)
+    }
+
+    fn wave_units(&self, wave: usize) -> std::ops::Range<usize> {
+        wave * self.per_wave..((wave + 1) * self.per_wave).min(self.units)
+    }
+
+    fn unit_items(&self, unit: usize) -> std::ops::Range<usize> {
+        unit * self.unit..((unit + 1) * self.unit).min(self.items)
+    }
+}
+
+/// Which startable unit a thread takes: the next in order, or (to force speculation in
+/// tests, on one thread) the last one the lookahead allows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Order {
+    InOrder,
+    #[cfg(test)]
+    FurthestFirst,
+}
+
+/// A finished, uncommitted unit.
+struct Finished<T> {
+    results: Vec<T>,
+    scope: UnitScope,
+}
+
+/// The scheduler's state, behind one mutex (held only between units).
+struct State<T> {
+    /// Waves merged into the global cache.
+    committed: usize,
+    /// Units never started: `next..`, except those in `skipped` (`FurthestFirst` only).
+    next: usize,
+    skipped: Vec<usize>,
+    /// Units of wave `committed` whose speculation failed.
+    retry: VecDeque<usize>,
+    finished: Vec<Option<Finished<T>>>,
+    /// Committed results, by unit.
+    results: Vec<Option<Vec<T>>>,
+    /// Workers spawned and not yet returned.
+    workers: usize,
+    stats: WaveStats,
+}
+
+struct Shared<'a, I, F, T> {
+    cache: &'a IrradianceCache,
+    items: &'a [I],
+    plan: Plan,
+    order: Order,
+    threads: usize,
+    f: &'a F,
+    state: Mutex<State<T>>,
+}
+
+fn schedule<I, T, F>(
+    cache: &IrradianceCache,
+    items: &[I],
+    plan: Plan,
+    order: Order,
+    f: &F,
+) -> (Vec<T>, WaveStats)
+where
+    I: Sync,
+    T: Send,
+    F: Fn(&I) -> T + Sync + Send,
+{
+    let threads = rayon::current_num_threads().max(1);
+    let shared = Shared {
+        cache,
+        items,
+        plan,
+        order,
+        threads,
+        f,
+        state: Mutex::new(State {
+            committed: 0,
+            next: 0,
+            skipped: Vec::new(),
+            retry: VecDeque::new(),
+            finished: (0..plan.units).map(|_| None).collect(),
+            results: (0..plan.units).map(|_| None).collect(),
+            workers: 0,
+            stats: WaveStats::default(),
+        }),
+    };
+    rayon::scope(|s| {
+        let mut st = shared.lock();
+        shared.spawn_workers(&mut st, s);
+    });
+    let st = shared.state.into_inner().unwrap_or_else(|e| e.into_inner());
+    UNITS_RUN.fetch_add(st.stats.units, Ordering::Relaxed);
+    SPECULATIVE.fetch_add(st.stats.speculative, Ordering::Relaxed);
+    RERUNS.fetch_add(st.stats.reruns, Ordering::Relaxed);
+    // Every unit is committed once the scope ends (a panic in `f` re-panics above).
+    let results = st.results.into_iter().flatten().flatten().collect();
+    (results, st.stats)
+}
+
+impl<'a, I, F, T> Shared<'a, I, F, T>
+where
+    I: Sync,
+    T: Send,
+    F: Fn(&I) -> T + Sync + Send,
+{
+    fn lock(&self) -> MutexGuard<'_, State<T>> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn lookahead(&self) -> usize {
+        if self.cache.speculation_off.load(Ordering::Relaxed) {
+            0
+        } else {
+            self.plan.lookahead
+        }
+    }
+
+    /// The next unit to run and whether it is speculative, if any may start now.
+    fn pick(&self, st: &mut State<T>) -> Option<(usize, bool)> {
+        if let Some(u) = st.retry.pop_front() {
+            return Some((u, false));
+        }
+        let limit = st.committed + self.lookahead();
+        let startable = |u: usize| u < self.plan.units && self.plan.wave(u) <= limit;
+        let u = match self.order {
+            Order::InOrder => {
+                let u = st.next;
+                if !startable(u) {
+                    return None;
+                }
+                st.next += 1;
+                u
+            }
+            #[cfg(test)]
+            Order::FurthestFirst => {
+                // Skipped units lie before `next`: the furthest startable unit is the last
+                // one the window allows past `next`, else the last skipped.
+                if startable(st.next) {
+                    let mut u = st.next;
+                    while startable(u + 1) {
+                        u += 1;
+                    }
+                    st.skipped.extend(st.next..u);
+                    st.next = u + 1;
+                    u
+                } else {
+                    st.skipped.pop()?
+                }
+            }
+        };
+        Some((u, self.plan.wave(u) > st.committed))
+    }
+
+    fn has_work(&self, st: &State<T>) -> bool {
+        let limit = st.committed + self.lookahead();
+        !st.retry.is_empty()
+            || !st.skipped.is_empty()
+            || (st.next < self.plan.units && self.plan.wave(st.next) <= limit)
+    }
+
+    fn spawn_workers<'s>(&'s self, st: &mut State<T>, s: &rayon::Scope<'s>)
+    where
+        'a: 's,
+    {
+        while st.workers < self.threads && self.has_work(st) {
+            st.workers += 1;
+            s.spawn(move |s| self.work(s));
+        }
+    }
+
+    /// A worker: runs units until none may start.
+    fn work<'s>(&'s self, s: &rayon::Scope<'s>)
+    where
+        'a: 's,
+    {
+        let mut st = self.lock();
+        while let Some((u, speculative)) = self.pick(&mut st) {
+            drop(st);
+            let items = &self.items[self.plan.unit_items(u)];
+            let (results, scope) = in_unit(self.cache, speculative, || {
+                items.iter().map(self.f).collect::<Vec<T>>()
+            });
+            st = self.lock();
+            st.finished[u] = Some(Finished { results, scope });
+            self.advance(&mut st);
+            self.spawn_workers(&mut st, s);
+        }
+        st.workers -= 1;
+    }
+
+    /// Validates and merges every complete wave from the oldest unmerged one on; stops at
+    /// the first incomplete wave or at one with failed speculation (queued for rerun).
+    fn advance(&self, st: &mut State<T>) {
+        while st.committed < self.plan.waves() {
+            let units = self.plan.wave_units(st.committed);
+            if units.clone().any(|u| st.finished[u].is_none()) {
+                return;
+            }
+            let failed: Vec<usize> = {
+                let global = self.cache.read();
+                units
+                    .clone()
+                    .filter(|&u| {
+                        st.finished[u]
+                            .as_ref()
+                            .is_some_and(|f| !f.scope.is_exact(global.records()))
+                    })
+                    .collect()
+            };
+            if !failed.is_empty() {
+                for &u in &failed {
+                    if st.finished[u]
+                        .as_ref()
+                        .is_some_and(|f| f.scope.unverifiable)
+                    {
+                        self.cache.speculation_off.store(true, Ordering::Relaxed);
+                    }
+                    st.finished[u] = None;
+                }
+                st.stats.reruns += failed.len() as u64;
+                st.retry.extend(failed);
+                return;
+            }
+            let mut stores = Vec::with_capacity(units.len());
+            let (mut created, mut interpolated) = (0, 0);
+            for u in units {
+                let Some(done) = st.finished[u].take() else {
+                    continue;
+                };
+                st.stats.speculative += done.scope.log.is_some() as u64;
+                st.stats.units += 1;
+                created += done.scope.created;
+                interpolated += done.scope.interpolated;
+                stores.push(done.scope.store);
+                st.results[u] = Some(done.results);
+            }
+            self.cache.merge(stores);
+            self.cache.created.fetch_add(created, Ordering::Relaxed);
+            self.cache
+                .interpolated
+                .fetch_add(interpolated, Ordering::Relaxed);
+            st.committed += 1;
+        }
+    }
+}
+
+/// [`run_units`] on one thread in the order that speculates most: always the furthest unit
+/// the `lookahead` allows, so that later waves run before the earlier ones are merged.
+#[cfg(test)]
+pub(super) fn run_units_forcing_speculation<I, T, F>(
+    cache: &IrradianceCache,
+    items: &[I],
+    unit: usize,
+    units_per_wave: usize,
+    lookahead: usize,
+    f: F,
+) -> (Vec<T>, WaveStats)
+where
+    I: Sync,
+    T: Send,
+    F: Fn(&I) -> T + Sync + Send,
+{
+    let plan = Plan::new(items.len(), unit, units_per_wave, lookahead);
+    schedule(cache, items, plan, Order::FurthestFirst, &f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{CacheSettings, Rgb};
+    use super::*;
+    use glam::DVec3;
+
+    fn cache() -> IrradianceCache {
+        IrradianceCache::new(CacheSettings::new(0.2, 64, DVec3::ZERO, DVec3::splat(10.0)))
+    }
+
+    /// Valid within 0.2 of `p` (radius 1 at -aa 0.2), facing +z.
+    fn record(p: DVec3, v: f64) -> Record {
+        Record {
+            position: p,
+            normal: DVec3::Z,
+            value: Rgb::gray(v),
+            radii: [1.0, 1.0],
+            u: DVec3::X,
+            pos_gradient: DVec3::new(0.01, 0.0, 0.0),
+            dir_gradient: DVec3::ZERO,
+            level: 0,
+            weight: 1.0,
+        }
+    }
+
+    fn query(p: DVec3) -> Query {
+        Query {
+            position: p,
+            normal: DVec3::Z,
+            level: 0,
+            weight: 1.0,
+            accuracy: 0.2,
+            min_radius: 0.1,
+        }
+    }
+
+    #[test]
+    fn validation_fails_exactly_when_an_unseen_record_is_valid() {
+        let near = DVec3::new(1.0, 1.0, 1.0);
+        let far = DVec3::new(5.0, 5.0, 1.0);
+        let records = vec![record(near, 1.0), record(far, 2.0)];
+        // Saw neither: the record at `near` is valid at a query 0.1 from it.
+        let q = query(near + DVec3::new(0.1, 0.0, 0.0));
+        assert!(!log_is_exact(&[(q, 0)], &records));
+        // Saw the first record: the unseen one is far away.
+        assert!(log_is_exact(&[(q, 1)], &records));
+        // Saw both, or a count past the end (records of its own wave are not yet there).
+        assert!(log_is_exact(&[(q, 2), (q, 5)], &records));
+        // Just outside the ellipse (0.2 at radius 1), or facing away: not valid, exact.
+        let outside = query(near + DVec3::new(0.21, 0.0, 0.0));
+        let mut away = query(near);
+        away.normal = -DVec3::Z;
+        assert!(log_is_exact(&[(outside, 0), (away, 0)], &records));
+        // One bad entry fails the whole log.
+        assert!(!log_is_exact(&[(outside, 0), (q, 1), (q, 0)], &records));
+        // A deeper record does not serve a shallower lookup.
+        let mut deep = records.clone();
+        deep[0].level = 1;
+        assert!(log_is_exact(&[(q, 0)], &deep[..1]));
+    }
+
+    /// A unit's work: 50 places visited 4 times each in a scrambled order, so that a
+    /// record made in one wave serves lookups one or two waves later; with `aw`, where
+    /// nothing is cached the `-aw` average is taken.
+    fn work(cache: &IrradianceCache, i: usize, aw: bool) -> f64 {
+        let k = (i * 7) % 50;
+        let p = DVec3::new(
+            (k % 10) as f64 * 0.4 + 1.0,
+            (k / 10) as f64 * 0.4 + 1.0,
+            1.0,
+        );
+        match cache.lookup(p, DVec3::Z, 0, 1.0) {
+            Some(v) => v.avg(),
+            None if aw && i % 3 == 0 => cache.average_value(Rgb::gray(0.5), 4).avg(),
+            None => {
+                cache.insert(record(p, i as f64));
+                i as f64
+            }
+        }
+    }
+
+    type Outcome = (Vec<f64>, Vec<Record>, (u64, u64, u64));
+
+    fn outcome(cache: &IrradianceCache, out: Vec<f64>) -> Outcome {
+        let s = cache.stats();
+        let records = cache.read().records().to_vec();
+        (out, records, (s.created, s.interpolated, s.records))
+    }
+
+    /// The definition: one thread, units in order (nothing speculative).
+    fn reference(items: &[usize], aw: bool) -> Outcome {
+        let c = cache();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let out = pool.install(|| run_units(Some(&c), items, 4, 8, |&i| work(&c, i, aw)));
+        outcome(&c, out)
+    }
+
+    #[test]
+    fn forced_speculation_reruns_conflicts_and_changes_nothing() {
+        let items: Vec<usize> = (0..200).collect();
+        let want = reference(&items, false);
+        assert!(want.1.len() < 200, "later waves interpolate");
+        for lookahead in 1..=3 {
+            let c = cache();
+            let (out, stats) =
+                run_units_forcing_speculation(&c, &items, 4, 8, lookahead, |&i| work(&c, i, false));
+            assert_eq!(outcome(&c, out), want, "lookahead {lookahead}");
+            assert_eq!(stats.units, 50);
+            assert!(stats.speculative > 0, "{stats:?}");
+            assert!(
+                stats.reruns > 0 && stats.reruns < stats.units,
+                "some but not all speculation fails: {stats:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_unit_reading_every_record_is_rerun_and_stops_speculation() {
+        let items: Vec<usize> = (0..200).collect();
+        let want = reference(&items, true);
+        let c = cache();
+        let (out, stats) =
+            run_units_forcing_speculation(&c, &items, 4, 8, 2, |&i| work(&c, i, true));
+        assert_eq!(outcome(&c, out), want);
+        assert!(stats.reruns > 0, "{stats:?}");
+        assert!(c.speculation_off.load(Ordering::Relaxed));
+    }
+
+    #[test]
+    fn parallel_speculation_matches_the_definition_on_any_thread_count() {
+        // Uneven units (every fifth one slow) so that threads run ahead of each other.
+        let items: Vec<usize> = (0..400).collect();
+        let slow = |i: usize| {
+            if (i / 4) % 5 == 0 {
+                std::thread::sleep(std::time::Duration::from_micros(300));
+            }
+        };
+        let want = {
+            let c = cache();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap();
+            let out = pool.install(|| {
+                let (out, stats) = schedule(
+                    &c,
+                    &items,
+                    Plan::new(items.len(), 4, 8, 0),
+                    Order::InOrder,
+                    &|&i: &usize| work(&c, i, false),
+                );
+                assert_eq!(stats.speculative, 0);
+                out
+            });
+            outcome(&c, out)
+        };
+        for threads in [1, 2, 3] {
+            let c = cache();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let out = pool.install(|| {
+                run_units(Some(&c), &items, 4, 8, |&i| {
+                    slow(i);
+                    work(&c, i, false)
+                })
+            });
+            assert_eq!(outcome(&c, out), want, "{threads} threads");
+        }
+    }
+
+    #[test]
+    fn one_thread_never_speculates() {
+        let items: Vec<usize> = (0..100).collect();
+        let c = cache();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let stats = pool.install(|| {
+            schedule(
+                &c,
+                &items,
+                Plan::new(items.len(), 4, 8, LOOKAHEAD_WAVES),
+                Order::InOrder,
+                &|&i: &usize| work(&c, i, false),
+            )
+            .1
+        });
+        assert_eq!(
+            stats,
+            WaveStats {
+                units: 25,
+                speculative: 0,
+                reruns: 0
+            }
+        );
+    }
 }
