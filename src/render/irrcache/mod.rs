@@ -230,18 +230,23 @@ impl IrradianceCache {
             accuracy: self.settings.accuracy,
             min_radius: self.settings.min_radius,
         };
-        let (mut sum, seen) = {
-            let global = self.read();
-            (global.sum(&q, true), global.len())
-        };
+        let global = self.read();
+        let mut sum = global.sum(&q, true);
         // Inside a unit: its own records, its lookup log and counters (see `wave`).
         let in_unit = wave::with_unit(self.id, |unit| {
-            unit.note_lookup(&q, seen);
+            if !unit.note_lookup(&q, global.records()) {
+                return false; // doomed: the unit will be rerun
+            }
             let s = unit.store.sum(&q, true);
             sum.value += s.value;
             sum.weight += s.weight;
             unit.interpolated += (sum.weight > FTINY) as u64;
+            true
         });
+        drop(global);
+        if in_unit == Some(false) {
+            return Some(Rgb::BLACK);
+        }
         (sum.weight > FTINY).then(|| {
             if in_unit.is_none() {
                 self.interpolated.fetch_add(1, Ordering::Relaxed);

@@ -63,40 +63,62 @@ pub(super) struct UnitScope {
     pub store: Store,
     /// For a speculative unit: every lookup, and the global record count it saw.
     log: Option<Vec<(Query, usize)>>,
-    /// The unit read something validation cannot check (`-aw`).
-    unverifiable: bool,
+    /// Every logged lookup has been checked against the global records before this.
+    checked: usize,
+    /// A record merged since the unit started is valid at one of its lookups: it will be
+    /// rerun, so the rest of this run may answer anything (cheaply).
+    doomed: bool,
+    /// The unit read every record (`-aw`), which no log can validate.
+    full_read: bool,
     /// Records made and lookups interpolated, counted when the unit is committed.
     pub created: u64,
     pub interpolated: u64,
 }
 
 impl UnitScope {
-    /// Notes a lookup of `q` that saw the first `seen` global records.
-    pub fn note_lookup(&mut self, q: &Query, seen: usize) {
-        if let Some(log) = &mut self.log {
-            log.push((*q, seen));
+    /// Notes a lookup of `q` that sees `global` (the records merged so far). Returns
+    /// false when the unit is doomed: its results will be thrown away, and the caller
+    /// should answer the lookup at once (any value) rather than compute a record.
+    ///
+    /// A speculative unit checks its earlier lookups against the records merged since its
+    /// last check, so that one that will fail stops spending time as soon as it can.
+    pub fn note_lookup(&mut self, q: &Query, global: &[Record]) -> bool {
+        let Some(log) = &mut self.log else {
+            return true;
+        };
+        if !self.doomed && global.len() > self.checked {
+            self.doomed = !log_is_exact(log, global, self.checked);
+            self.checked = global.len();
         }
+        log.push((*q, global.len()));
+        !self.doomed
     }
 
-    /// Notes a read of every record (the `-aw` average), which no log can validate.
+    /// Notes a read of every record (the `-aw` average).
     pub fn note_full_read(&mut self) {
         if self.log.is_some() {
-            self.unverifiable = true;
+            self.full_read = true;
         }
     }
 
     /// Whether the unit would have computed the same with `records` (the global records
     /// of the waves before its own) in the cache.
     fn is_exact(&self, records: &[Record]) -> bool {
-        !self.unverifiable && self.log.as_deref().is_none_or(|l| log_is_exact(l, records))
+        !self.doomed
+            && !self.full_read
+            && self
+                .log
+                .as_deref()
+                .is_none_or(|l| log_is_exact(l, records, self.checked))
     }
 }
 
-/// Whether no record a logged lookup did not see (`records[seen..]`) is valid at it.
-pub(super) fn log_is_exact(log: &[(Query, usize)], records: &[Record]) -> bool {
+/// Whether no record a logged lookup did not see (`records[seen..]`, but from `checked`
+/// on: those before were checked already) is valid at it.
+pub(super) fn log_is_exact(log: &[(Query, usize)], records: &[Record], checked: usize) -> bool {
     log.iter().all(|(q, seen)| {
         records
-            .get(*seen..)
+            .get((*seen).max(checked)..)
             .is_none_or(|unseen| unseen.iter().all(|r| r.weight_at(q).is_none()))
     })
 }
@@ -131,7 +153,9 @@ fn in_unit<T>(cache: &IrradianceCache, speculative: bool, f: impl FnOnce() -> T)
         cache_id: cache.id,
         store: cache.unit_store(),
         log: speculative.then(Vec::new),
-        unverifiable: false,
+        checked: 0,
+        doomed: false,
+        full_read: false,
         created: 0,
         interpolated: 0,
     };
@@ -241,6 +265,8 @@ enum Order {
 struct Finished<T> {
     results: Vec<T>,
     scope: UnitScope,
+    /// Exact: not speculative, or validated.
+    exact: bool,
 }
 
 /// The scheduler's state, behind one mutex (held only between units).
@@ -398,44 +424,42 @@ where
                 items.iter().map(self.f).collect::<Vec<T>>()
             });
             st = self.lock();
-            st.finished[u] = Some(Finished { results, scope });
+            st.finished[u] = Some(Finished {
+                results,
+                scope,
+                exact: !speculative,
+            });
             self.advance(&mut st);
             self.spawn_workers(&mut st, s);
         }
         st.workers -= 1;
     }
 
-    /// Validates and merges every complete wave from the oldest unmerged one on; stops at
-    /// the first incomplete wave or at one with failed speculation (queued for rerun).
+    /// Validates the finished units of the oldest unmerged wave (every record they could
+    /// not see is merged by then), queueing failures for rerun at once, and merges the
+    /// wave when all its units are exact; then the next wave, and so on.
     fn advance(&self, st: &mut State<T>) {
         while st.committed < self.plan.waves() {
             let units = self.plan.wave_units(st.committed);
-            if units.clone().any(|u| st.finished[u].is_none()) {
-                return;
-            }
-            let failed: Vec<usize> = {
+            {
                 let global = self.cache.read();
-                units
-                    .clone()
-                    .filter(|&u| {
-                        st.finished[u]
-                            .as_ref()
-                            .is_some_and(|f| !f.scope.is_exact(global.records()))
-                    })
-                    .collect()
-            };
-            if !failed.is_empty() {
-                for &u in &failed {
-                    if st.finished[u]
-                        .as_ref()
-                        .is_some_and(|f| f.scope.unverifiable)
-                    {
+                for u in units.clone() {
+                    let Some(done) = st.finished[u].as_mut().filter(|f| !f.exact) else {
+                        continue;
+                    };
+                    if done.scope.is_exact(global.records()) {
+                        done.exact = true;
+                        continue;
+                    }
+                    if done.scope.full_read {
                         self.cache.speculation_off.store(true, Ordering::Relaxed);
                     }
                     st.finished[u] = None;
+                    st.stats.reruns += 1;
+                    st.retry.push_back(u);
                 }
-                st.stats.reruns += failed.len() as u64;
-                st.retry.extend(failed);
+            }
+            if units.clone().any(|u| st.finished[u].is_none()) {
                 return;
             }
             let mut stores = Vec::with_capacity(units.len());
@@ -524,22 +548,43 @@ mod tests {
         let records = vec![record(near, 1.0), record(far, 2.0)];
         // Saw neither: the record at `near` is valid at a query 0.1 from it.
         let q = query(near + DVec3::new(0.1, 0.0, 0.0));
-        assert!(!log_is_exact(&[(q, 0)], &records));
+        assert!(!log_is_exact(&[(q, 0)], &records, 0));
         // Saw the first record: the unseen one is far away.
-        assert!(log_is_exact(&[(q, 1)], &records));
+        assert!(log_is_exact(&[(q, 1)], &records, 0));
         // Saw both, or a count past the end (records of its own wave are not yet there).
-        assert!(log_is_exact(&[(q, 2), (q, 5)], &records));
+        assert!(log_is_exact(&[(q, 2), (q, 5)], &records, 0));
         // Just outside the ellipse (0.2 at radius 1), or facing away: not valid, exact.
         let outside = query(near + DVec3::new(0.21, 0.0, 0.0));
         let mut away = query(near);
         away.normal = -DVec3::Z;
-        assert!(log_is_exact(&[(outside, 0), (away, 0)], &records));
+        assert!(log_is_exact(&[(outside, 0), (away, 0)], &records, 0));
         // One bad entry fails the whole log.
-        assert!(!log_is_exact(&[(outside, 0), (q, 1), (q, 0)], &records));
+        assert!(!log_is_exact(&[(outside, 0), (q, 1), (q, 0)], &records, 0));
         // A deeper record does not serve a shallower lookup.
         let mut deep = records.clone();
         deep[0].level = 1;
-        assert!(log_is_exact(&[(q, 0)], &deep[..1]));
+        assert!(log_is_exact(&[(q, 0)], &deep[..1], 0));
+        // Records before `checked` were checked already.
+        assert!(log_is_exact(&[(q, 0)], &records, 1));
+    }
+
+    #[test]
+    fn a_speculative_unit_is_doomed_by_the_first_merged_record_valid_at_its_lookups() {
+        let c = cache();
+        let (_, mut scope) = in_unit(&c, true, || ());
+        let near = DVec3::new(1.0, 1.0, 1.0);
+        let mut global = vec![record(DVec3::splat(5.0), 1.0)];
+        assert!(scope.note_lookup(&query(near), &global));
+        // A far record merged: still fine. Then one valid at the first lookup.
+        global.push(record(DVec3::new(8.0, 8.0, 1.0), 1.0));
+        assert!(scope.note_lookup(&query(DVec3::splat(3.0)), &global));
+        global.push(record(near, 2.0));
+        assert!(!scope.note_lookup(&query(DVec3::splat(3.0)), &global));
+        assert!(!scope.is_exact(&global));
+        // Not speculative: nothing is logged, never doomed.
+        let (_, mut exact) = in_unit(&c, false, || ());
+        assert!(exact.note_lookup(&query(near), &global));
+        assert!(exact.is_exact(&global));
     }
 
     /// A unit's work: 50 places visited 4 times each in a scrambled order, so that a
