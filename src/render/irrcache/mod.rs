@@ -14,7 +14,8 @@
 //!   pixels or rays) and run a *wave* of units in parallel. During a wave the global
 //!   cache is frozen: each unit sees it plus the records it made itself, and after the
 //!   wave the units' records are merged in unit order. Outside a unit (a single caller)
-//!   records go straight to the global cache.
+//!   records go straight to the global cache. Threads do not wait for a wave to end:
+//!   units of later waves start early and are validated or rerun (`wave`'s doc).
 //! * `record`: a record's weight and extrapolation; `store`: records in an octree;
 //!   `gradient`: a hemisphere of samples to value and gradients; `hessian`: its hit
 //!   points to the two radii; `file`: the `-af` file format.

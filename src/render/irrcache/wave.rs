@@ -54,7 +54,7 @@ use std::sync::{Mutex, MutexGuard};
 /// How many waves past the oldest unmerged one a unit may start. More lets a thread run
 /// further ahead of a slow unit, but a unit that starts earlier misses more records and
 /// is rerun more often (measured in docs/irrcache.md, "Speculative waves").
-pub const LOOKAHEAD_WAVES: usize = 2;
+pub const LOOKAHEAD_WAVES: usize = 3;
 
 /// A running unit's private state.
 pub(super) struct UnitScope {
