@@ -599,7 +599,7 @@ mod tests {
         );
         match cache.lookup(p, DVec3::Z, 0, 1.0) {
             Some(v) => v.avg(),
-            None if aw && i % 3 == 0 => cache.average_value(Rgb::gray(0.5), 4).avg(),
+            None if aw && i.is_multiple_of(3) => cache.average_value(Rgb::gray(0.5), 4).avg(),
             None => {
                 cache.insert(record(p, i as f64));
                 i as f64
@@ -662,7 +662,7 @@ mod tests {
         // Uneven units (every fifth one slow) so that threads run ahead of each other.
         let items: Vec<usize> = (0..400).collect();
         let slow = |i: usize| {
-            if (i / 4) % 5 == 0 {
+            if (i / 4).is_multiple_of(5) {
                 std::thread::sleep(std::time::Duration::from_micros(300));
             }
         };
