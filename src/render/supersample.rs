@@ -10,16 +10,22 @@
 //! (the square root of the score, not the score: shares in proportion to variances pile the
 //! samples on a few divisions, and a noisy hemisphere, a photon-map furnace, say, then
 //! ends up with more per-point error than without `-as`), each score pulled halfway to the
-//! mean since a spread of three or four single samples is a poor estimate. Rounded at
-//! random.
+//! mean since a spread of three or four single samples is a poor estimate.
 //!
-//! Unbiased by construction: a division is estimated by the mean of its first sample and
-//! its extra ones, which is unbiased as long as the number of extra samples does not
-//! depend on that first sample. So a division's score looks only at its neighbours, and
-//! its share is normalised by the total score computed as if its own value were unknown.
-//! (RADIANCE's scores include the division's own sample, and a division whose sample
-//! missed a small bright feature then tends to get no extra samples: its estimate is
-//! biased low. Ours, like RADIANCE's, spends about `-as` samples, not exactly.)
+//! The count is spent exactly, never more (as RADIANCE spends at most its count): the
+//! proportion is a water level, found so that the divisions that ask for more than their
+//! one sample share exactly the extra samples between them (the others get none), and the
+//! shares are rounded systematically, one random offset along their running sum. (The
+//! level used to be each division's `n + extra` share of the total score, and the shares
+//! clamped at zero were not given back: 1.6 times the count on the Cornell box.)
+//!
+//! Nearly unbiased: a division is estimated by the mean of its first sample and its extra
+//! ones, which is unbiased as long as the number of extra samples does not depend on that
+//! first sample. A division's score looks only at its neighbours, so its share depends on
+//! its own value only through the water level, one hemisphere-wide number of which its
+//! value moves four scores out of `nt np`. (RADIANCE's scores include the division's own
+//! sample, and a division whose sample missed a small bright feature then tends to get
+//! no extra samples: its estimate is biased low.)
 
 use super::trace::{RayState, Tracer};
 use crate::geom::Hit;
@@ -28,6 +34,7 @@ use crate::sampling::{stratified_cosine, SampleRng};
 use rand::Rng;
 
 /// The stratified pass's result, one entry per division (row-major: `i * np + j`).
+#[derive(Clone)]
 pub(crate) struct Strata {
     pub nt: usize,
     pub np: usize,
@@ -130,8 +137,8 @@ fn neighbours(k: usize, nt: usize, np: usize) -> impl Iterator<Item = usize> {
     out.into_iter().filter(|&m| m != usize::MAX)
 }
 
-/// Spread (sum of squared deviations from their mean) of the values of `k`'s neighbours,
-/// leaving out division `skip`.
+/// Spread (sum of squared deviations from their mean) of the values of `k`'s neighbours
+/// (not `k`'s own: see the module docs), leaving out division `skip`.
 fn spread(b: &[f64], k: usize, nt: usize, np: usize, skip: usize) -> f64 {
     let (mut n, mut sum, mut sum2) = (0.0, 0.0, 0.0);
     for m in neighbours(k, nt, np).filter(|&m| m != skip) {
@@ -153,60 +160,147 @@ const SHRINK: f64 = 0.5;
 
 /// How many extra samples each division gets (see the module docs): Neyman's allocation,
 /// each division's total samples (its first one included) in proportion to its estimated
-/// standard deviation, randomly rounded; about `extra` in all.
+/// standard deviation where that asks for more than the one it has, at a water level such
+/// that the extra samples come to `extra`; the level of each division is found as if its
+/// own value were unknown. The shares are rounded systematically (one random offset along
+/// their running sum) and never exceed `extra` in all.
 pub(crate) fn allocate<R: Rng + ?Sized>(strata: &Strata, extra: usize, rng: &mut R) -> Vec<usize> {
     let (nt, np) = (strata.nt, strata.np);
     let n = strata.values.len();
+    let mut shares = vec![0usize; n];
+    if extra == 0 || n == 0 {
+        return shares;
+    }
     let b: Vec<f64> = strata.values.iter().map(|v| v.bright()).collect();
     let none = usize::MAX;
     let sigma: Vec<f64> = (0..n).map(|k| spread(&b, k, nt, np, none).sqrt()).collect();
-    let mut shares = vec![0usize; n];
     if !sigma.iter().any(|&s| s > 0.0) || !sigma.iter().all(|s| s.is_finite()) {
         return shares;
     }
-    let fixed: Vec<i128> = sigma.iter().map(|&s| to_fixed(s)).collect();
-    let total: i128 = fixed.iter().sum();
-    let budget = (n + extra) as f64;
-    for k in 0..n {
-        let without = from_fixed(total_without(&b, &fixed, total, k, nt, np));
-        if without <= 0.0 {
+    let total: f64 = sigma.iter().sum();
+    let water = WaterLevel::new(&sigma, extra as f64);
+    let mut start = water.solve(SHRINK * total / n as f64, &[], 1.0);
+    let mut wanted = vec![0.0; n];
+    for (k, want) in wanted.iter_mut().enumerate() {
+        // The scores of k's neighbours as they would be without k's value.
+        let mut changed = [(0.0, 0.0); 4];
+        let mut count = 0;
+        let mut t = total;
+        for m in neighbours(k, nt, np) {
+            let without = spread(&b, m, nt, np, k).sqrt();
+            t += without - sigma[m];
+            changed[count] = (sigma[m], without);
+            count += 1;
+        }
+        if t <= 0.0 {
             continue;
         }
-        let w = (1.0 - SHRINK) * sigma[k] + SHRINK * without / n as f64;
-        let x = budget * w / without - 1.0;
-        if x > 0.0 {
-            shares[k] = (x + rng.gen::<f64>()) as usize;
+        let floor = SHRINK * t / n as f64;
+        let level = water.solve(floor, &changed[..count], start);
+        if level.is_finite() && level > 0.0 {
+            start = level;
+            *want = (level * ((1.0 - SHRINK) * sigma[k] + floor) - 1.0).max(0.0);
         }
+    }
+    // Each division's own level may leave the sum a little off `extra`; scale down any
+    // excess (the scale depends on every value, but only through that small excess).
+    let sum: f64 = wanted.iter().sum();
+    let scale = if sum > extra as f64 {
+        extra as f64 / sum
+    } else {
+        1.0
+    };
+    let mut cumulative = rng.gen::<f64>();
+    let mut given = 0usize;
+    for (k, &x) in wanted.iter().enumerate() {
+        cumulative += x * scale;
+        let upto = (cumulative as usize).min(extra);
+        shares[k] = upto - given;
+        given = upto;
     }
     shares
 }
 
-/// Fixed-point scale of the score sums: integer sums are exact in any order, so a total
-/// with some terms taken out and others put in is the same number whatever the terms taken
-/// out were (see [`total_without`]). 2^-64 resolves any brightness spread that matters;
-/// spreads above 1e12 saturate (the sun's radiance is about 1e7), which keeps a million
-/// divisions' sum inside an i128.
-const FIXED_ONE: f64 = 18_446_744_073_709_551_616.0;
-
-fn to_fixed(x: f64) -> i128 {
-    (x.clamp(0.0, 1.0e12) * FIXED_ONE) as i128
+/// Neyman's water level over a hemisphere's standard deviations `sigma`: the `level` at
+/// which `sum max(0, level w - 1) = extra`, with scores `w = (1 - SHRINK) sigma + floor`
+/// (a division's total samples are `level w` where that exceeds its one sample). The
+/// deviations are sorted once; each division's level then takes a few Newton steps with
+/// its neighbours' deviations replaced.
+struct WaterLevel {
+    /// `sigma`, largest first, and the sums of its first `c` entries.
+    sorted: Vec<f64>,
+    prefix: Vec<f64>,
+    extra: f64,
 }
 
-fn from_fixed(x: i128) -> f64 {
-    x as f64 / FIXED_ONE
-}
-
-/// The sum of every division's score as it would be without division `k`'s value: only
-/// `k`'s neighbours' scores change. In exact integer arithmetic, the total less the
-/// neighbours' scores is the sum of scores that never saw `k`'s value, so the result does
-/// not depend on it at all (a division's share must not depend on its own value).
-fn total_without(b: &[f64], fixed: &[i128], total: i128, k: usize, nt: usize, np: usize) -> i128 {
-    let mut sum = total;
-    for m in neighbours(k, nt, np) {
-        sum -= fixed[m];
-        sum += to_fixed(spread(b, m, nt, np, k).sqrt());
+impl WaterLevel {
+    fn new(sigma: &[f64], extra: f64) -> WaterLevel {
+        let mut sorted = sigma.to_vec();
+        sorted.sort_by(|x, y| y.total_cmp(x));
+        let mut prefix = Vec::with_capacity(sorted.len() + 1);
+        prefix.push(0.0);
+        let mut acc = 0.0;
+        for &x in &sorted {
+            acc += x;
+            prefix.push(acc);
+        }
+        WaterLevel {
+            sorted,
+            prefix,
+            extra,
+        }
     }
-    sum
+
+    /// The excess `sum max(0, level w - 1) - extra` and its slope in `level`, with the
+    /// deviations in `changed` (`(sigma, instead)` pairs) replaced.
+    fn excess(&self, level: f64, floor: f64, changed: &[(f64, f64)]) -> (f64, f64) {
+        let a = 1.0 - SHRINK;
+        let c = self
+            .sorted
+            .partition_point(|&s| level * (a * s + floor) > 1.0);
+        let mut slope = a * self.prefix[c] + c as f64 * floor;
+        let mut value = level * slope - c as f64;
+        for &(old, new) in changed {
+            for (s, sign) in [(old, -1.0), (new, 1.0)] {
+                let w = a * s + floor;
+                if level * w > 1.0 {
+                    value += sign * (level * w - 1.0);
+                    slope += sign * w;
+                }
+            }
+        }
+        (value - self.extra, slope)
+    }
+
+    /// The level for `floor` and `changed`, by Newton's method from `start` (the sum is
+    /// convex and piecewise linear in the level, so the steps end on the exact root after
+    /// a few pieces).
+    fn solve(&self, floor: f64, changed: &[(f64, f64)], start: f64) -> f64 {
+        let a = 1.0 - SHRINK;
+        let top = self
+            .sorted
+            .first()
+            .copied()
+            .into_iter()
+            .chain(changed.iter().map(|c| c.1))
+            .fold(0.0f64, f64::max);
+        let lowest = 1.0 / (a * top + floor);
+        let mut level = start.max(lowest);
+        for _ in 0..200 {
+            let (f, slope) = self.excess(level, floor, changed);
+            if slope <= 0.0 {
+                // Nobody takes part yet (the largest score may be one replaced): go up.
+                level *= 2.0;
+                continue;
+            }
+            let next = level - f / slope;
+            if (next - level).abs() <= 1e-12 * level {
+                return next;
+            }
+            level = next.max(lowest);
+        }
+        level
+    }
 }
 
 #[cfg(test)]
@@ -241,10 +335,27 @@ mod tests {
         let near = [2 * 12 + 4, 2 * 12 + 6, 12 + 5, 3 * 12 + 5];
         for (k, n) in shares.iter().enumerate() {
             if near.contains(&k) {
-                // Equal scores: 10 each, rounded at random.
-                assert!((10..=11).contains(n), "division {k}: {shares:?}");
+                // Equal scores: 10 each, give or take the rounding of the running sum.
+                assert!((9..=11).contains(n), "division {k}: {shares:?}");
             } else {
                 assert_eq!(*n, 0, "division {k}");
+            }
+        }
+        // Exactly the count, as RADIANCE spends at most its count.
+        assert_eq!(shares.iter().sum::<usize>(), 40);
+        // Whatever the hemisphere: random ones, one bright division or many.
+        for seed in 0..50 {
+            let mut r = rand_pcg::Pcg64::seed_from_u64(seed);
+            let values: Vec<Rgb> = (0..48)
+                .map(|_| Rgb::gray(r.gen::<f64>().powi(4) * 10.0))
+                .collect();
+            let noisy = Strata {
+                values,
+                ..strata.clone()
+            };
+            for extra in [1, 7, 40, 128, 1000] {
+                let got: usize = allocate(&noisy, extra, &mut r).iter().sum();
+                assert_eq!(got, extra, "seed {seed}, -as {extra}");
             }
         }
         // A flat hemisphere gets none.
@@ -253,6 +364,63 @@ mod tests {
             ..strata
         };
         assert_eq!(allocate(&flat, 40, &mut rng).iter().sum::<usize>(), 0);
+    }
+
+    #[test]
+    fn water_levels_spend_exactly_the_count_with_scores_replaced() {
+        // The level with some deviations replaced (the largest among them, as next to a
+        // bright division) against a direct bisection of the same sum; tolerance 1e-9
+        // relative (the bisection's own precision is far finer).
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        for case in 0..300 {
+            let n = 5 + case % 40;
+            let mut sigma: Vec<f64> = (0..n).map(|_| rng.gen::<f64>().powi(3)).collect();
+            sigma[case % n] *= 50.0;
+            let extra = 1.0 + (case % 7) as f64 * 20.0;
+            let water = WaterLevel::new(&sigma, extra);
+            let floor = SHRINK * 0.3 * sigma.iter().sum::<f64>() / n as f64;
+            let replaced: Vec<usize> = (0..(case % 5)).map(|i| (case + 3 * i) % n).collect();
+            let mut changed = Vec::new();
+            let mut direct = sigma.clone();
+            for &m in &replaced {
+                if changed.len() < 4 && !changed.iter().any(|&(o, _)| o == sigma[m]) {
+                    let new = if case % 2 == 0 {
+                        0.0
+                    } else {
+                        sigma[m] * rng.gen::<f64>()
+                    };
+                    changed.push((sigma[m], new));
+                    direct[m] = new;
+                }
+            }
+            let a = 1.0 - SHRINK;
+            let total = |level: f64| -> f64 {
+                direct
+                    .iter()
+                    .map(|&s| (level * (a * s + floor) - 1.0).max(0.0))
+                    .sum()
+            };
+            let (mut lo, mut hi) = (0.0, 1.0);
+            while total(hi) < extra {
+                hi *= 2.0;
+            }
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if total(mid) < extra {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            // From above and from below the root (as the previous division's level may be).
+            for start in [1e-12, 1.0, 1e6] {
+                let got = water.solve(floor, &changed, start);
+                assert!(
+                    (got - hi).abs() <= 1e-9 * hi,
+                    "case {case}, start {start}: level {got} vs {hi}"
+                );
+            }
+        }
     }
 
     /// A glowing disc (radius 0.3, radiance 10, not a direct source) 1 above a sensor

@@ -13,9 +13,10 @@
 //!
 //! with `a`, `b` the edge's end points relative to `x` and `L_left`, `L_right` the
 //! polygons on either side (zero beyond the outermost ring). Its second derivatives in the
-//! tangent plane (taken here by central differences of that exact sum, with a step of a
-//! thousandth of the nearest hit's distance) form the 2 x 2 Hessian; an eigenvalue `l`
-//! gives the radius `(4 / |l|)^(1/4)` along its eigenvector, as RADIANCE takes it.
+//! tangent plane form the 2 x 2 Hessian, taken edge by edge in closed form
+//! ([`edge_hessian`], as RADIANCE's `ambcomp.c` does: one arc tangent per edge); an
+//! eigenvalue `l` gives the radius `(4 / |l|)^(1/4)` along its eigenvector, as RADIANCE
+//! takes it.
 //!
 //! Brightness is normalised to a mean of 1 (99 % from the samples, plus 1 % everywhere so
 //! that the mesh's geometry always counts; a black hemisphere is all geometry).
@@ -100,39 +101,68 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<[f64; 3]> {
     }
     edges.retain(|e| e.2 != 0.0);
     let (u, v) = basis(mesh.normal);
-    let h = 1e-3 * nearest;
-    let offsets = [
-        DVec3::ZERO,
-        u * h,
-        -u * h,
-        v * h,
-        -v * h,
-        (u + v) * h,
-        -(u + v) * h,
-    ];
-    let mut e = [0.0; 7];
+    let mut sum = [0.0; 3];
     for &(a, b, coef) in &edges {
-        for (k, d) in offsets.iter().enumerate() {
-            e[k] += coef * edge_term(rel[a] - *d, rel[b] - *d, mesh.normal);
-        }
+        let [uu, uv, vv] = edge_hessian(rel[a], rel[b], mesh.normal, u, v);
+        sum[0] += coef * uu;
+        sum[1] += coef * uv;
+        sum[2] += coef * vv;
     }
-    let h2 = h * h;
-    let uu = (e[1] - 2.0 * e[0] + e[2]) / h2;
-    let vv = (e[3] - 2.0 * e[0] + e[4]) / h2;
-    let uv = (e[5] - e[1] - e[3] + 2.0 * e[0] - e[2] - e[4] + e[6]) / (2.0 * h2);
-    let out = [uu, uv, vv];
-    out.iter().all(|x| x.is_finite()).then_some(out)
+    sum.iter().all(|x| x.is_finite()).then_some(sum)
 }
 
-/// One edge's term of Lambert's formula for the form factor (end points relative to the
-/// receiving point).
-fn edge_term(a: DVec3, b: DVec3, normal: DVec3) -> f64 {
+/// The tangent-plane second derivatives `[uu, uv, vv]` of one edge's term of Lambert's
+/// formula, `f(x) = n . (a x b) I / (2 pi)` with `a = A - x`, `b = B - x` and
+/// `I = integral over t in [0, 1] of |a + t e|^-2` (`e = B - A`), at `x = 0`; in closed
+/// form, one `atan2` per edge (the angle that gives `I`), where central differences of
+/// `f` took seven.
+///
+/// With `L = n . (a x e)` (linear in `x`, gradient `n x e`) and `Q(t) = |a + t e|^2`:
+/// `grad I = 2 integral (a + t e) Q^-2`, `hess I = -2 Id integral Q^-2 + 8 integral
+/// (a + t e)(a + t e)^T Q^-3`, and `hess f = (grad L grad I^T + grad I grad L^T +
+/// L hess I) / (2 pi)`. The integrals of `t^k Q^-m` follow from `I` by the usual
+/// reduction formulas for a quadratic `Q = s t^2 + 2 q t + p` of discriminant
+/// `D = p s - q^2 = |a x e|^2`.
+fn edge_hessian(a: DVec3, b: DVec3, normal: DVec3, u: DVec3, v: DVec3) -> [f64; 3] {
+    let e = b - a;
     let c = a.cross(b);
-    let s = c.length();
-    if s <= 1e-300 {
-        return 0.0;
+    let d = c.length_squared();
+    let (p, q, s) = (a.length_squared(), a.dot(e), e.length_squared());
+    // A (nearly) degenerate edge, in line with the point, subtends nothing; below this
+    // the reduction formulas would lose every digit to cancellation.
+    if d.is_nan() || d <= 1e-12 * p * s || s <= 0.0 {
+        return [0.0; 3];
     }
-    s.atan2(a.dot(b)) * normal.dot(c) / (s * 2.0 * PI)
+    let pb = b.length_squared(); // Q(1)
+    let root = d.sqrt();
+    let i1 = root.atan2(a.dot(b)) / root;
+    let rd = 1.0 / d;
+    // Integrals over t in [0, 1] of Q^-2, Q^-3, t Q^-2, t Q^-3 and t^2 Q^-3.
+    let p2 = 0.5 * rd * ((s + q) / pb - q / p + s * i1);
+    let p3 = 0.25 * rd * ((s + q) / (pb * pb) - q / (p * p) + 3.0 * s * p2);
+    let t2 = (0.5 / p - 0.5 / pb - q * p2) / s;
+    let t3 = (0.25 / (p * p) - 0.25 / (pb * pb) - q * p3) / s;
+    let u3 = (p2 - 2.0 * q * t3 - p * p3) / s;
+    let l = normal.dot(c);
+    let grad_l = normal.cross(e);
+    // Tangent components of the vectors involved.
+    let (au, av) = (a.dot(u), a.dot(v));
+    let (eu, ev) = (e.dot(u), e.dot(v));
+    let (lu, lv) = (grad_l.dot(u), grad_l.dot(v));
+    let iu = 2.0 * (au * p2 + eu * t2);
+    let iv = 2.0 * (av * p2 + ev * t2);
+    let second = |x1: f64, y1: f64, x2: f64, y2: f64, diagonal: f64| {
+        -2.0 * p2 * diagonal + 8.0 * (x1 * x2 * p3 + (x1 * y2 + y1 * x2) * t3 + y1 * y2 * u3)
+    };
+    let huu = second(au, eu, au, eu, 1.0);
+    let hvv = second(av, ev, av, ev, 1.0);
+    let huv = second(au, eu, av, ev, 0.0);
+    let k = 1.0 / (2.0 * PI);
+    [
+        k * (2.0 * lu * iu + l * huu),
+        k * (lu * iv + iu * lv + l * huv),
+        k * (2.0 * lv * iv + l * hvv),
+    ]
 }
 
 /// The principal radii of the mesh's Hessian, `None` where it is flat (the record then
@@ -224,6 +254,62 @@ mod tests {
     fn disk_form_factor(s: f64, r: f64, h: f64) -> f64 {
         let a = h * h + s * s + r * r;
         0.5 * (1.0 - (h * h + s * s - r * r) / (a * a - 4.0 * s * s * r * r).sqrt())
+    }
+
+    /// One edge's term of Lambert's formula (end points relative to the receiving
+    /// point), as `hessian` once evaluated it seven times per edge.
+    fn edge_term(a: DVec3, b: DVec3, normal: DVec3) -> f64 {
+        let c = a.cross(b);
+        let s = c.length();
+        s.atan2(a.dot(b)) * normal.dot(c) / (s * 2.0 * PI)
+    }
+
+    #[test]
+    fn closed_form_edge_hessians_match_central_differences() {
+        // Edges as a hemisphere's mesh makes them: short and long, near and far, one end
+        // much nearer than the other (an occluding edge), in every orientation. Central
+        // differences of the exact term with step h (relative 1e-3 of the nearer end)
+        // are good to about (h / r)^2 = 1e-6 of the term's scale; rounding adds
+        // 1e-16 / h^2 relative, far less. Tolerance 1e-4 of the largest entry.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let n = DVec3::Z;
+        let (u, v) = basis(n);
+        for case in 0..200 {
+            let dir =
+                |rng: &mut rand_pcg::Pcg64| stratified_cosine(n, 0, 0, 1, 1, rng.gen(), rng.gen());
+            let a = dir(&mut rng) * (0.05 + 5.0 * rng.gen::<f64>());
+            let b = if case % 2 == 0 {
+                // A neighbouring sample: a small turn of a's direction.
+                let turn = DVec3::new(rng.gen(), rng.gen(), rng.gen()) - 0.5;
+                let d = (a.normalize() + turn * 0.3).normalize();
+                if d.z <= 0.01 {
+                    continue;
+                }
+                d * (0.05 + 5.0 * rng.gen::<f64>())
+            } else {
+                dir(&mut rng) * (0.05 + 50.0 * rng.gen::<f64>())
+            };
+            let got = edge_hessian(a, b, n, u, v);
+            let h = 1e-3 * a.length().min(b.length());
+            let f = |d: DVec3| edge_term(a - d, b - d, n);
+            let (f0, fu, fv) = (f(DVec3::ZERO), f(u * h), f(v * h));
+            let (fmu, fmv) = (f(-u * h), f(-v * h));
+            let (fuv, fmuv) = (f((u + v) * h), f(-(u + v) * h));
+            let h2 = h * h;
+            let want = [
+                (fu - 2.0 * f0 + fmu) / h2,
+                (fuv - fu - fv + 2.0 * f0 - fmu - fmv + fmuv) / (2.0 * h2),
+                (fv - 2.0 * f0 + fmv) / h2,
+            ];
+            let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for k in 0..3 {
+                assert!(
+                    (got[k] - want[k]).abs() <= 1e-4 * scale + 1e-12,
+                    "case {case}, entry {k}: {got:?} vs {want:?} (a {a:?}, b {b:?})"
+                );
+            }
+        }
     }
 
     #[test]
