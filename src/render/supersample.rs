@@ -179,7 +179,9 @@ pub(crate) fn allocate<R: Rng + ?Sized>(strata: &Strata, extra: usize, rng: &mut
     }
     let total: f64 = sigma.iter().sum();
     let water = WaterLevel::new(&sigma, extra as f64);
-    let mut start = water.solve(SHRINK * total / n as f64, &[], 1.0);
+    // Each division's level differs from the hemisphere's in four scores: Newton's
+    // method from the hemisphere's level takes a step or two.
+    let start = water.solve(SHRINK * total / n as f64, &[], 1.0);
     let mut wanted = vec![0.0; n];
     for (k, want) in wanted.iter_mut().enumerate() {
         // The scores of k's neighbours as they would be without k's value.
@@ -198,7 +200,6 @@ pub(crate) fn allocate<R: Rng + ?Sized>(strata: &Strata, extra: usize, rng: &mut
         let floor = SHRINK * t / n as f64;
         let level = water.solve(floor, &changed[..count], start);
         if level.is_finite() && level > 0.0 {
-            start = level;
             *want = (level * ((1.0 - SHRINK) * sigma[k] + floor) - 1.0).max(0.0);
         }
     }
