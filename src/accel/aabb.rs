@@ -90,3 +90,20 @@ impl Aabb {
         b.padded(b.magnitude() * 1e-14)
     }
 }
+
+/// The exact slab entry distance of a ray (clamped at 0) into `b`, or `None` for a miss: the
+/// reference the traversal tests check the fast box tests against.
+#[cfg(test)]
+pub(crate) fn slab_entry(b: &Aabb, o: glam::DVec3, d: glam::DVec3) -> Option<f64> {
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for a in 0..3 {
+        let inv = 1.0 / d[a];
+        let (mut n, mut f) = ((b.min[a] - o[a]) * inv, (b.max[a] - o[a]) * inv);
+        if n > f {
+            std::mem::swap(&mut n, &mut f);
+        }
+        t0 = t0.max(n);
+        t1 = t1.min(f);
+    }
+    (t0 <= t1).then_some(t0)
+}

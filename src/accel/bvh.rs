@@ -528,17 +528,7 @@ mod tests {
     }
 
     fn slab_hit(b: &Aabb, o: DVec3, d: DVec3) -> bool {
-        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
-        for a in 0..3 {
-            let inv = 1.0 / d[a];
-            let (mut n, mut f) = ((b.min[a] - o[a]) * inv, (b.max[a] - o[a]) * inv);
-            if n > f {
-                std::mem::swap(&mut n, &mut f);
-            }
-            t0 = t0.max(n);
-            t1 = t1.min(f);
-        }
-        t0 <= t1
+        super::super::aabb::slab_entry(b, o, d).is_some()
     }
 
     #[test]

@@ -163,18 +163,5 @@ mod tests {
         assert_eq!(seen, vec![0]);
     }
 
-    /// Exact slab entry distance (clamped at 0), or None for a miss.
-    fn slab_entry(b: &Aabb, o: DVec3, d: DVec3) -> Option<f64> {
-        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
-        for a in 0..3 {
-            let inv = 1.0 / d[a];
-            let (mut n, mut f) = ((b.min[a] - o[a]) * inv, (b.max[a] - o[a]) * inv);
-            if n > f {
-                std::mem::swap(&mut n, &mut f);
-            }
-            t0 = t0.max(n);
-            t1 = t1.min(f);
-        }
-        (t0 <= t1).then_some(t0)
-    }
+    use super::super::aabb::slab_entry;
 }

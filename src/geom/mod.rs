@@ -125,3 +125,22 @@ impl Shape {
         }
     }
 }
+
+/// The axis along which `v` is largest in magnitude (ties go to the later axis: y over x,
+/// z over both). Polygons drop it to project their inside test to 2-D, the watertight
+/// triangle test permutes it to z, and the light's emission cells project as polygons do.
+#[inline]
+pub fn largest_axis(v: DVec3) -> usize {
+    let a = v.abs();
+    if a.x > a.y {
+        if a.x > a.z {
+            0
+        } else {
+            2
+        }
+    } else if a.y > a.z {
+        1
+    } else {
+        2
+    }
+}

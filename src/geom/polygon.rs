@@ -153,18 +153,7 @@ impl Polygon {
         if bad_vertex {
             warn.push("non-planar vertex");
         }
-        let a = normal.abs();
-        let axis = if a.x > a.y {
-            if a.x > a.z {
-                0
-            } else {
-                2
-            }
-        } else if a.y > a.z {
-            1
-        } else {
-            2
-        };
+        let axis = super::largest_axis(normal);
         let rect = match *vertices {
             [a, b, c, d] => Rect::of([a, b, c, d].map(|v| project_dropping(axis, v))),
             _ => None,

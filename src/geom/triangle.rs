@@ -18,18 +18,7 @@ pub struct WatertightRay {
 
 impl WatertightRay {
     pub fn new(origin: DVec3, dir: DVec3, t_min: f64) -> WatertightRay {
-        let a = dir.abs();
-        let kz = if a.x > a.y {
-            if a.x > a.z {
-                0
-            } else {
-                2
-            }
-        } else if a.y > a.z {
-            1
-        } else {
-            2
-        };
+        let kz = super::largest_axis(dir);
         let mut kx = (kz + 1) % 3;
         let mut ky = (kx + 1) % 3;
         // Keep the winding (and so the sign of the determinant) independent of the permutation.

@@ -120,18 +120,7 @@ impl Cell {
 /// The 2D projection `Polygon::contains` uses: drop the normal's largest axis (ties as it
 /// breaks them), keep the next two in cyclic order.
 fn inside_test_projection(normal: DVec3) -> impl Fn(DVec3) -> [f64; 2] {
-    let a = normal.abs();
-    let axis = if a.x > a.y {
-        if a.x > a.z {
-            0
-        } else {
-            2
-        }
-    } else if a.y > a.z {
-        1
-    } else {
-        2
-    };
+    let axis = crate::geom::largest_axis(normal);
     move |p: DVec3| [p[(axis + 1) % 3], p[(axis + 2) % 3]]
 }
 
