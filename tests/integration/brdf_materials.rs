@@ -45,15 +45,7 @@ fn trace(scene: &str, opts: &[&str], rays: &str) -> Vec<[f64; 3]> {
     let (dir, _) = scene_octree(scene);
     std::fs::write(dir.path().join("brdf.cal"), CAL).unwrap();
     std::fs::write(dir.path().join("lin.dat"), DATA).unwrap();
-    let mut args = vec!["-h"];
-    args.extend_from_slice(opts);
-    args.push("scene.oct");
-    let out = run_tool_with_input(RTRACE, &args, rays.as_bytes(), dir.path());
-    assert!(
-        out.status.success(),
-        "rtrace {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = crate::common::rtrace_scene(dir.path(), opts, rays);
     crate::common::rgb_values(&out)
 }
 

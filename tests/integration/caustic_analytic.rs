@@ -210,17 +210,8 @@ fn bias_compensation_follows_the_analytic_caustic_rim() {
     // RMS error 0.78-0.84 of it), and over the whole profile it beats every fixed bandwidth
     // (0.73-0.87 of the best, 50). The bounds, 0.9 and 0.95, keep a margin for one seed.
     let (rim_100, _) = s.errors(&fixed[2].1);
-    assert!(
-        rim_c < 0.9 * rim_100,
-        "rim: compensated {rim_c} vs fixed 100 {rim_100}"
-    );
-    for (k, e) in &fixed {
-        let (_, all) = s.errors(e);
-        assert!(
-            all_c < 0.95 * all,
-            "profile: compensated {all_c} vs fixed {k} {all}"
-        );
-    }
+    let profiles: Vec<(usize, f64)> = fixed.iter().map(|(k, e)| (*k, s.errors(e).1)).collect();
+    crate::common::assert_compensation_wins((rim_c, all_c), rim_100, &profiles);
 }
 
 /// The table of docs/gather-bias.md: RMS error of the rim and of the whole profile against

@@ -157,3 +157,30 @@ pub fn print_caustic_table(runs: &[(&str, &[&str])], sums: &[(f64, f64)]) {
         println!("| {label} | {:.1} % | {:.1} % |", 100.0 * r, 100.0 * a);
     }
 }
+
+/// The analytic caustic tests' two claims, with the bounds their call sites derive: bias
+/// compensation's `(rim, profile)` RMS errors against a fixed estimate's, the rim below 0.9
+/// of the fixed estimate at the compensation's maximum bandwidth (`rim_at_max`) and the
+/// whole profile below 0.95 of every fixed bandwidth's (`(k, profile error)` each).
+pub fn assert_compensation_wins(compensated: (f64, f64), rim_at_max: f64, fixed: &[(usize, f64)]) {
+    let (rim, profile) = compensated;
+    assert!(
+        rim < 0.9 * rim_at_max,
+        "rim: compensated {rim} vs fixed at the maximum {rim_at_max}"
+    );
+    for (k, all) in fixed {
+        assert!(
+            profile < 0.95 * all,
+            "profile: compensated {profile} vs fixed {k} {all}"
+        );
+    }
+}
+
+/// rtrace `-h OPTS scene.oct` in `dir` (where [`scene_octree`] put the octree) on `rays`; it
+/// must succeed.
+pub fn rtrace_scene(dir: &std::path::Path, opts: &[&str], rays: &str) -> Output {
+    let mut args = vec!["-h"];
+    args.extend_from_slice(opts);
+    args.push("scene.oct");
+    run_ok(env!("CARGO_BIN_EXE_rtrace"), &args, rays.as_bytes(), dir)
+}

@@ -194,17 +194,8 @@ fn bias_compensation_follows_the_focusing_caustic() {
     // 0.78-0.83 of it, mean 0.80, sd 0.015), and the whole profile better than every fixed
     // bandwidth (0.80-0.88 of the best, mean 0.85, sd 0.03). The bounds, 0.9 and 0.95, sit
     // over 3 sd above the means.
-    assert!(
-        rim_c < 0.9 * rim_100,
-        "rims: compensated {rim_c} vs fixed 100 {rim_100}"
-    );
-    for (k, e) in &fixed {
-        let (_, all) = s.errors(e);
-        assert!(
-            all_c < 0.95 * all,
-            "profile: compensated {all_c} vs fixed {k} {all}"
-        );
-    }
+    let profiles: Vec<(usize, f64)> = fixed.iter().map(|(k, e)| (*k, s.errors(e).1)).collect();
+    crate::common::assert_compensation_wins((rim_c, all_c), rim_100, &profiles);
 }
 
 /// The table of docs/pmapbench.md: RMS error of the rims and of the whole profile against

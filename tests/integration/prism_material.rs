@@ -17,9 +17,8 @@
 //! prism scenes (reduced to what the peer copy has) are compared with RADIANCE's pictures
 //! by region at the end.
 
-use crate::common::{run_tool, run_tool_with_input, scene_octree};
+use crate::common::{run_tool, scene_octree};
 
-const RTRACE: &str = env!("CARGO_BIN_EXE_rtrace");
 const MKPMAP: &str = env!("CARGO_BIN_EXE_mkpmap");
 
 const SUN: &str = "void light sunmat 0 0 3 1000 1000 1000\nsunmat source sun 0 0 4 0 0 1 0.5\n";
@@ -43,15 +42,7 @@ fn sun_e() -> f64 {
 fn trace(scene: &str, opts: &[&str], rays: &str) -> Vec<f64> {
     let (dir, _) = scene_octree(scene);
     std::fs::write(dir.path().join("redir.cal"), CAL).unwrap();
-    let mut args = vec!["-h"];
-    args.extend_from_slice(opts);
-    args.push("scene.oct");
-    let out = run_tool_with_input(RTRACE, &args, rays.as_bytes(), dir.path());
-    assert!(
-        out.status.success(),
-        "rtrace {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = crate::common::rtrace_scene(dir.path(), opts, rays);
     crate::common::numbers(&out).iter().map(|v| v[0]).collect()
 }
 
