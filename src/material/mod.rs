@@ -172,6 +172,21 @@ pub enum ShadowHit {
     Antimatter,
 }
 
+impl ShadowHit {
+    /// Straight through along `dir` with `weight`, or blocked when there is none.
+    fn straight(dir: DVec3, weight: Option<Rgb>) -> ShadowHit {
+        match weight {
+            Some(weight) => ShadowHit::Through(SpecularRay {
+                dir,
+                weight,
+                kind: SpawnKind::Transmitted,
+                medium: Medium::Inherit,
+            }),
+            None => ShadowHit::Blocked,
+        }
+    }
+}
+
 /// The function variables a hit's frame alone gives (direction, normal, `Rdot`): what the
 /// programmable materials see where the caller has no more of the ray.
 pub(crate) fn frame_ray_vars(frame: &ShadingFrame) -> crate::func::ray::RayVars {
@@ -334,15 +349,7 @@ impl Material {
         }
         match m.shade(frame, frames, params, ray, true) {
             None => ShadowHit::PassThrough,
-            Some(s) => match s.shadow_transmission() {
-                Some(weight) => ShadowHit::Through(SpecularRay {
-                    dir: frame.dir,
-                    weight,
-                    kind: SpawnKind::Transmitted,
-                    medium: Medium::Inherit,
-                }),
-                None => ShadowHit::Blocked,
-            },
+            Some(s) => ShadowHit::straight(frame.dir, s.shadow_transmission()),
         }
     }
 
@@ -366,15 +373,7 @@ impl Material {
     /// What a shadow ray does here (it is not aimed at this surface as a source).
     pub fn shadow(&self, frame: &ShadingFrame) -> ShadowHit {
         match self {
-            Material::Normal(m) => match m.shadow_transmission(frame) {
-                Some(weight) => ShadowHit::Through(SpecularRay {
-                    dir: frame.dir,
-                    weight,
-                    kind: SpawnKind::Transmitted,
-                    medium: Medium::Inherit,
-                }),
-                None => ShadowHit::Blocked,
-            },
+            Material::Normal(m) => ShadowHit::straight(frame.dir, m.shadow_transmission(frame)),
             Material::Aniso(_) => ShadowHit::Blocked,
             Material::Mirror(m) => match m.alternate {
                 Some(Alternate::Void) => ShadowHit::PassThrough,
@@ -390,15 +389,7 @@ impl Material {
             Material::Antimatter(_) => ShadowHit::Antimatter,
             Material::Mist(_) => ShadowHit::PassThrough,
             Material::BrdfFunc(m) if m.kind == BrdfKind::Brtd => {
-                match brdf_brtd::shadow_transmission(m, frame) {
-                    Some(weight) => ShadowHit::Through(SpecularRay {
-                        dir: frame.dir,
-                        weight,
-                        kind: SpawnKind::Transmitted,
-                        medium: Medium::Inherit,
-                    }),
-                    None => ShadowHit::Blocked,
-                }
+                ShadowHit::straight(frame.dir, brdf_brtd::shadow_transmission(m, frame))
             }
             Material::BrdfFunc(_) => ShadowHit::Blocked,
             Material::Wgmd(_) => self.shadow_in(

@@ -206,6 +206,15 @@ struct State {
     pert: DVec3,
 }
 
+impl State {
+    /// Before any modifier: full weight, an untinted pattern, no perturbation.
+    const START: State = State {
+        weight: 1.0,
+        pattern: Rgb::WHITE,
+        pert: DVec3::ZERO,
+    };
+}
+
 /// How a walk down a chain ended.
 enum Outcome {
     /// A material was reached; its branches are in the output.
@@ -217,6 +226,18 @@ enum Outcome {
 struct Ctx<'a> {
     ray: &'a RayVars,
     instance: Option<FuncTransform>,
+}
+
+impl<'a> Ctx<'a> {
+    fn new(ray: &'a RayVars, object_to_world: Option<&Transform>) -> Ctx<'a> {
+        Ctx {
+            ray,
+            instance: object_to_world.map(|t| FuncTransform {
+                to_local: DAffine3::from_mat4(t.inverse),
+                scale: 1.0 / t.scale,
+            }),
+        }
+    }
 }
 
 impl ModifierTable {
@@ -341,18 +362,8 @@ impl ModifierTable {
         ev: &'e mut ModifierEval<'_>,
     ) -> &'e [Branch] {
         ev.branches.clear();
-        let state = State {
-            weight: 1.0,
-            pattern: Rgb::WHITE,
-            pert: DVec3::ZERO,
-        };
-        let cx = Ctx {
-            ray,
-            instance: object_to_world.map(|t| FuncTransform {
-                to_local: DAffine3::from_mat4(t.inverse),
-                scale: 1.0 / t.scale,
-            }),
-        };
+        let state = State::START;
+        let cx = Ctx::new(ray, object_to_world);
         let mut out = std::mem::take(&mut ev.branches);
         if let Some((table, index)) = Self::start(start) {
             let slot = self.slot(table);
@@ -401,18 +412,8 @@ impl ModifierTable {
         object_to_world: Option<&Transform>,
         ev: &mut ModifierEval<'_>,
     ) -> (Rgb, DVec3) {
-        let mut st = State {
-            weight: 1.0,
-            pattern: Rgb::WHITE,
-            pert: DVec3::ZERO,
-        };
-        let cx = Ctx {
-            ray,
-            instance: object_to_world.map(|t| FuncTransform {
-                to_local: DAffine3::from_mat4(t.inverse),
-                scale: 1.0 / t.scale,
-            }),
-        };
+        let mut st = State::START;
+        let cx = Ctx::new(ray, object_to_world);
         let slot = self.slot(table);
         let mut at = Some(index);
         for _ in 0..MAX_CHAIN {

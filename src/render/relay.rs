@@ -573,11 +573,7 @@ mod tests {
     /// 6.0a's rtrace -I gives 0.03209816 and 0.09190956 at x = 0.5 and 1.5.
     #[test]
     fn sun_through_a_prism() {
-        let text = "void light sunmat 0 0 3 1000 1000 1000\nsunmat source sun 0 0 4 0 0 1 0.5\n\
-            void plastic floormat 0 0 5 .5 .5 .5 0 0\n\
-            floormat polygon floor 0 0 12 -5 -5 0 5 -5 0 5 5 0 -5 5 0\n\
-            void prism1 redir 5 .6 if(Dz,0,.5) 0 if(Dz,1,-1) .\n0\n0\n\
-            redir polygon window 0 0 12 -1 -1 2 1 -1 2 1 1 2 -1 1 2\n";
+        let text = crate::source::r#virtual::SUN_THROUGH_PRISM1;
         let scene = load_str(text, "test", &LoadOptions::default()).expect("parses");
         let w = Arc::new(World::from_scene(scene).expect("builds"));
         let t = tracer(w, 1);

@@ -628,6 +628,16 @@ pub fn project_source(src: &LightSource, m: &RelayMirror, r: &RelayPrism) -> Opt
     })
 }
 
+/// A test scene: the sun overhead through a horizontal prism1 pane at z = 2 that sends
+/// light along (0.5, 0, -1) with coefficient 0.6, over a grey floor.
+#[cfg(test)]
+pub(crate) const SUN_THROUGH_PRISM1: &str =
+    "void light sunmat 0 0 3 1000 1000 1000\nsunmat source sun 0 0 4 0 0 1 0.5\n\
+    void plastic floormat 0 0 5 .5 .5 .5 0 0\n\
+    floormat polygon floor 0 0 12 -5 -5 0 5 -5 0 5 5 0 -5 5 0\n\
+    void prism1 redir 5 .6 if(Dz,0,.5) 0 if(Dz,1,-1) .\n0\n0\n\
+    redir polygon window 0 0 12 -1 -1 2 1 -1 2 1 1 2 -1 1 2\n";
+
 #[cfg(test)]
 mod prism_tests {
     use super::*;
@@ -635,11 +645,7 @@ mod prism_tests {
 
     #[test]
     fn sun_through_a_constant_prism() {
-        let text = "void light sunmat 0 0 3 1000 1000 1000\nsunmat source sun 0 0 4 0 0 1 0.5\n\
-            void plastic floormat 0 0 5 .5 .5 .5 0 0\n\
-            floormat polygon floor 0 0 12 -5 -5 0 5 -5 0 5 5 0 -5 5 0\n\
-            void prism1 redir 5 .6 if(Dz,0,.5) 0 if(Dz,1,-1) .\n0\n0\n\
-            redir polygon window 0 0 12 -1 -1 2 1 -1 2 1 1 2 -1 1 2\n";
+        let text = SUN_THROUGH_PRISM1;
         let scene = load_str(text, "test", &LoadOptions::default()).expect("parses");
         let world = World::from_scene(scene).expect("builds");
         let (mirrors, warnings) = relay_mirrors(&world);
