@@ -14,10 +14,12 @@
 # Output: work-dir/results.md (a Markdown table: wall, user CPU, peak RSS, and for pictures
 # the relative RMS and mean ratio against a high-quality RADIANCE reference, both after
 # `pfilt -1 -r 1` to a quarter of the size, as the peer suite compares), and
-# work-dir/results.tsv. The references (RADIANCE -ad 1024 -as 256 -aa .08 -ar 128 at half
-# size; for the photon anchor also radphoton's own, made the same way, since the two
-# programs split the caustic differently) are kept in the work folder and reused by later
-# runs.
+# work-dir/results.tsv. The references are kept in the work folder and reused by later
+# runs: for Classic `-ab 1`/`-ab 2`, RADIANCE without the irradiance cache (`-aa 0 -ad
+# 1024 -as 0 -ps 1`, full size: converged Monte Carlo, which neither program's cache
+# biases); for the photon anchor, RADIANCE's and radphoton's own (`-ad 1024 -as 256 -aa
+# .08 -ar 128` at half size with independent 2M + 2M maps), since the two programs split
+# the caustic differently.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/.." && pwd)"
@@ -95,10 +97,16 @@ half=$((RES / 2))
 refview=(-vf "$scene/view.vf" -x "$half" -y "$half")
 refq=(-ad 1024 -as 256 -aa .08 -ar 128)
 if [ "${REF:-1}" != 0 ]; then
+    # Classic: converged Monte Carlo without the cache (-aa 0), every pixel traced (-ps 1)
+    # at the pictures' own size, 16 jittered pixels of 1,024 hemisphere samples each per
+    # compared pixel. (Until session 6 these were cached RADIANCE renders at -aa .08,
+    # whose own interpolation error, 0.056 relative RMS against this one at -ab 1, is
+    # correlated with RADIANCE's pictures at the same seed.)
     for ab in 1 2; do
-        [ -f "ref_ab$ab.small" ] || {
-            "$R/rpict" "${refview[@]}" -ab "$ab" "${refq[@]}" rad.oct > "ref_ab$ab.hdr"
-            "$B/pfilt" -1 -r 1 -x /2 -y /2 "ref_ab$ab.hdr" > "ref_ab$ab.small"
+        [ -f "truth_ab$ab.small" ] || {
+            "$R/rpict" "${view[@]}" -ab "$ab" -aa 0 -ad 1024 -as 0 -ps 1 rad.oct \
+                > "truth_ab$ab.hdr"
+            "$B/pfilt" -1 -r 1 -x /4 -y /4 "truth_ab$ab.hdr" > "truth_ab$ab.small"
         }
     done
     [ -f ref_pm.small ] || {
@@ -121,11 +129,11 @@ fi
 # Issue 3: RADIANCE's default settings (rpict -aa .2 -ar 64 -ad 512 -as 128).
 for ab in 0 1 2; do
     run "rpict -ab $ab" RADIANCE "rad_ab$ab.hdr" "$R/rpict" "${view[@]}" -ab "$ab" rad.oct
-    [ "$ab" = 0 ] || error "rpict -ab $ab" "rad_ab$ab.hdr" "ref_ab$ab.small"
+    [ "$ab" = 0 ] || error "rpict -ab $ab" "rad_ab$ab.hdr" "truth_ab$ab.small"
     for n in 1 2; do
         run "rpict -ab $ab" "radphoton -n $n" "our_ab$ab.$n.hdr" \
             "$B/rpict" -n "$n" "${view[@]}" -ab "$ab" ours.oct
-        [ "$ab" = 0 ] || error "rpict -ab $ab" "our_ab$ab.$n.hdr" "ref_ab$ab.small"
+        [ "$ab" = 0 ] || error "rpict -ab $ab" "our_ab$ab.$n.hdr" "truth_ab$ab.small"
     done
 done
 

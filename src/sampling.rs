@@ -75,6 +75,21 @@ pub fn hemisphere_strata(n: usize) -> (usize, usize) {
     (nt, np)
 }
 
+/// The cosine-weighted direction of division `(i, j)` of an `ns` x `ns` grid, jittered by
+/// `(u1, u2)` within the cell, as RADIANCE 5+ divides an ambient hemisphere: the unit
+/// square goes onto the unit disc by Shirley and Chiu's concentric map (column `j` along
+/// the first tangent of [`basis`], row `i` along the second) and the disc up onto the
+/// hemisphere. No cell is a sliver: the zenith is a cell's interior, not a pole where all
+/// the divisions of the first ring meet.
+pub fn square_cosine(n: DVec3, i: usize, j: usize, ns: usize, u1: f64, u2: f64) -> DVec3 {
+    let (u, v) = basis(n);
+    let size = ns as f64;
+    let (x, y) =
+        crate::source::shape::concentric_disc((j as f64 + u1) / size, (i as f64 + u2) / size);
+    let z = (1.0 - x * x - y * y).max(0.0).sqrt();
+    (u * x + v * y + n * z).normalize()
+}
+
 /// The cosine-weighted direction of stratum `(i, j)` of an `nt` x `np` grid, jittered by
 /// `(u1, u2)` within the cell.
 pub fn stratified_cosine(

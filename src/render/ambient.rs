@@ -30,14 +30,14 @@
 //! Ambient super-sampling (`-as`) is in `supersample.rs`.
 
 use super::irrcache::{
-    estimate, principal_radii, Hemisphere, IrradianceCache, Record, SampleMesh, AVERAGE_REFLECTANCE,
+    estimate, mesh_terms, Hemisphere, IrradianceCache, Record, SampleMesh, AVERAGE_REFLECTANCE,
 };
 use super::supersample::Strata;
 use super::trace::{RayState, Tracer};
 use super::tracer::RayTracer;
 use crate::geom::Hit;
 use crate::material::{AmbientLobe, Rgb, FTINY};
-use crate::sampling::{stratified_cosine, SampleRng};
+use crate::sampling::{square_cosine, SampleRng};
 use rand::Rng;
 use std::f64::consts::PI;
 
@@ -120,19 +120,18 @@ impl Tracer {
         if st.weight < 0.1 * record_weight {
             record_weight = 1.25 * st.weight;
         }
-        let nt = (((a.divisions as f64 * record_weight / PI).sqrt() + 0.5) as usize)
-            .max(MIN_CACHED_THETA_STRATA);
-        let np = ((PI * nt as f64 + 0.5) as usize).max(1);
+        // RADIANCE's division count: a side of sqrt(ad w) divisions, at least 7 for a
+        // record (it serves many rays, so it must not be one of a few samples).
+        let ns =
+            (((a.divisions as f64 * record_weight).sqrt() + 0.5) as usize).max(MIN_CACHED_SIDE);
         let child_weight = st.weight * AVERAGE_REFLECTANCE;
-        let mut pass = self.hemisphere_pass(hit, lobe, st, nt, np, child_weight, rng)?;
-        let extra = (a.super_samples.max(0) as f64 * record_weight + rng.gen::<f64>()) as usize;
+        let mut pass = self.hemisphere_pass(hit, lobe, st, ns, child_weight, rng)?;
+        let extra = (a.super_samples.max(0) as f64 * record_weight + 0.5) as usize;
         self.ambient_super_sample(hit, lobe, st, &mut pass.strata, extra, rng);
         let e = estimate(&Hemisphere {
             normal: lobe.normal,
-            nt,
-            np,
             values: &pass.strata.values,
-            distances: &pass.distances,
+            directions: &pass.directions,
         });
         // As RADIANCE, only a complete hemisphere makes a record (its mesh needs every
         // hit point).
@@ -143,17 +142,20 @@ impl Tracer {
                 .map(|(d, &t)| hit.point + *d * t.min(far))
                 .collect();
             let brightness: Vec<f64> = pass.strata.values.iter().map(|v| v.bright()).collect();
-            let principal = principal_radii(&SampleMesh {
+            let terms = mesh_terms(&SampleMesh {
                 origin: hit.point,
                 normal: lobe.normal,
-                nt,
-                np,
+                ns,
                 points: &points,
                 brightness: &brightness,
                 distances: &pass.distances,
             });
-            let (radii, u, pos_gradient) =
-                settings.radii(principal, lobe.normal, e.pos_gradient, record_weight);
+            let (radii, u, pos_gradient) = settings.radii(
+                terms.principal,
+                lobe.normal,
+                terms.pos_gradient,
+                record_weight,
+            );
             if radii[0] > FTINY && radii.iter().all(|r| r.is_finite()) {
                 cache.insert(Record {
                     position: hit.point,
@@ -180,62 +182,59 @@ impl Tracer {
         rng: &mut SampleRng,
     ) -> Option<Rgb> {
         let a = &self.params().ambient;
-        // RADIANCE's division count: sqrt(ad * w / pi) rows of sin^2(theta) by pi times as
-        // many columns, w the weight of the ray being shaded (1 for a primary ray), limited
-        // so that the sample rays keep a weight above -lw.
+        // RADIANCE's division count: a side of sqrt(ad w) divisions, w the weight of the
+        // ray being shaded (1 for a primary ray), limited so that the sample rays keep a
+        // weight above -lw.
         let coef = lobe.weight.bright().abs();
         let lw = self.params().limit_weight;
         let mut w = st.weight;
         if lw > 0.0 {
             w = w.min(0.8 * coef * st.weight / (a.divisions as f64 * lw));
         }
-        let nt = (((a.divisions as f64 * w / PI).sqrt() + 0.5) as usize).max(1);
-        let np = ((PI * nt as f64 + 0.5) as usize).max(1);
+        let ns = (((a.divisions as f64 * w).sqrt() + 0.5) as usize).max(1);
         // Each sample ray carries its share of the lobe's coefficient.
-        let child_weight = st.weight * coef / (nt * np) as f64;
+        let child_weight = st.weight * coef / (ns * ns) as f64;
         let mut strata = self
-            .hemisphere_pass(hit, lobe, st, nt, np, child_weight, rng)?
+            .hemisphere_pass(hit, lobe, st, ns, child_weight, rng)?
             .strata;
         let mut sum = strata.values.iter().fold(Rgb::BLACK, |s, v| s + *v);
         // -as: extra samples where the divisions differ most (supersample.rs), scaled by
-        // the ray's weight as the divisions are.
-        let extra = (a.super_samples.max(0) as f64 * w + rng.gen::<f64>()) as usize;
+        // the ray's weight as the divisions are and rounded as RADIANCE rounds them.
+        let extra = (a.super_samples.max(0) as f64 * w + 0.5) as usize;
         if self.ambient_super_sample(hit, lobe, st, &mut strata, extra, rng) > 0 {
             sum = strata.values.iter().fold(Rgb::BLACK, |s, v| s + *v);
         }
-        Some(sum / (nt * np) as f64)
+        Some(sum / (ns * ns) as f64)
     }
 
-    /// One stratified pass over `nt` x `np` divisions, each sample ray of weight
+    /// One stratified pass over `ns` x `ns` divisions, each sample ray of weight
     /// `child_weight`: the divisions' values, directions and the distances their rays
     /// travelled (infinite where cut or escaping); `None` when every sample was cut
     /// (RADIANCE then falls back on `-av`).
-    #[allow(clippy::too_many_arguments)]
     fn hemisphere_pass(
         &self,
         hit: &Hit,
         lobe: &AmbientLobe,
         st: &RayState,
-        nt: usize,
-        np: usize,
+        ns: usize,
         child_weight: f64,
         rng: &mut SampleRng,
     ) -> Option<HemispherePass> {
+        let n = ns * ns;
         let mut taken = 0usize;
         let mut strata = Strata {
-            nt,
-            np,
-            values: vec![Rgb::BLACK; nt * np],
+            ns,
+            values: vec![Rgb::BLACK; n],
             child_weight,
         };
-        let mut distances = vec![f64::INFINITY; nt * np];
-        let mut directions = vec![lobe.normal; nt * np];
-        for i in 0..nt {
-            for j in 0..np {
+        let mut distances = vec![f64::INFINITY; n];
+        let mut directions = vec![lobe.normal; n];
+        for i in 0..ns {
+            for j in 0..ns {
                 let Some(scale) = self.admit(st.level + 1, child_weight, rng) else {
                     continue;
                 };
-                let dir = stratified_cosine(lobe.normal, i, j, nt, np, rng.gen(), rng.gen());
+                let dir = square_cosine(lobe.normal, i, j, ns, rng.gen(), rng.gen());
                 let child = RayState {
                     level: st.level + 1,
                     weight: child_weight * scale,
@@ -249,9 +248,9 @@ impl Tracer {
                     eye_dist: st.eye_dist,
                 };
                 let (v, length) = self.radiance(hit.spawn_ray(dir), &child, rng);
-                strata.values[i * np + j] = v * scale;
-                distances[i * np + j] = length;
-                directions[i * np + j] = dir;
+                strata.values[i * ns + j] = v * scale;
+                distances[i * ns + j] = length;
+                directions[i * ns + j] = dir;
                 taken += 1;
             }
         }
@@ -259,7 +258,7 @@ impl Tracer {
             strata,
             distances,
             directions,
-            complete: taken == nt * np,
+            complete: taken == n,
         })
     }
 }
@@ -273,6 +272,6 @@ struct HemispherePass {
     complete: bool,
 }
 
-/// Fewest theta strata of a cached value (RADIANCE takes at least 7 x 7 divisions when
-/// caching: a record serves many rays, so it must not be one of a few samples).
-const MIN_CACHED_THETA_STRATA: usize = 4;
+/// Fewest divisions along a side of a cached value's grid (RADIANCE's `MINADIV`: a record
+/// serves many rays, so it must not be one of a few samples).
+const MIN_CACHED_SIDE: usize = 7;

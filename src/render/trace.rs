@@ -736,12 +736,12 @@ mod ray_count_tests {
 
     #[test]
     fn ambient_rays_count_too() {
-        // -ad 16 at weight 1: RADIANCE's division count, sqrt(16 / pi) + 1/2 -> 2 rows by
-        // pi * 2 + 1/2 -> 6 columns, each sample ray leaving the scene or hitting the bulb
-        // (a source the direct calculation covered: no rays of its own).
+        // -ad 16 at weight 1: RADIANCE's division count, a side of sqrt(16) + 1/2 -> 4
+        // divisions, each sample ray leaving the scene or hitting the bulb (a source the
+        // direct calculation covered: no rays of its own).
         let t = tracer("", 1);
         let down = rays_of(&t, DVec3::new(0.3, 0.0, 0.5), -DVec3::Z);
-        assert_eq!(down, 1 + 1 + 12);
+        assert_eq!(down, 1 + 1 + 16);
     }
 
     #[test]

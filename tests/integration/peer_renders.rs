@@ -175,13 +175,15 @@ fn patterns_default_view_matches_radiance_by_region() {
 /// `wgmdf.rif`: RADIANCE 6's WGMDfunc test (`gymbal2.rad`: a mirror-and-checker cylinder,
 /// a textured tube with a rough patterned transmission, a vertical cylinder with
 /// expression roughness and patterned diffuse transmission) under a ring light, rendered
-/// at 64 pixels (`-ad 64 -ps 1`, the reference's other options) and compared over a 4x4
-/// grid of regions (1024 reference pixels each).
+/// at 128 pixels (`-ad 64 -ps 1`, the reference's other options) and compared over a 4x4
+/// grid of regions (1024 reference pixels each, as many of ours).
 ///
-/// Tolerance 12%: at 64 pixels our region means agree within 6% (measured Dec 14 2026);
+/// Tolerance 12%: at 64 pixels our region means agreed within 6% (measured Dec 14 2026);
 /// the rest covers `-ad 64` Monte Carlo noise over a region against RADIANCE's irradiance
 /// cache at `-ad 3000`, and the sampling of tiny transmitted highlights at 1/32 of the
-/// reference resolution. With the WGMDfunc surfaces left out (before this material
+/// reference resolution: at 64 pixels (until session 6) one pixel that found the ring light
+/// through the rough transmission (0.92 against its neighbours' 0.02) could make its
+/// region 1.46 times RADIANCE's. With the WGMDfunc surfaces left out (before this material
 /// existed) the picture was 4 times too bright on average, and the regions covering the
 /// gymbal fail by far more.
 #[test]
@@ -209,10 +211,10 @@ fn wgmdf_matches_radiance_by_region() {
     std::fs::write(&oct, &o.stdout).unwrap();
     let mut args = vec![
         "-vp", "-2.60899", "4.62728", "2.52391", "-vd", "-1.11057", "-1.64932", "-1.10768", "-vh",
-        "46.6777", "-vv", "46.6777", "-x", "64", "-y", "64", "-dp", "1024", "-ms", "0.067", "-ds",
-        ".3", "-dt", ".1", "-dc", ".5", "-dr", "1", "-ab", "1", "-aa", "0", "-ad", "64", "-as",
-        "0", "-av", "0.011", "0.011", "0.011", "-u+", "-st", ".02", "-ss", "32", "-lw", "1e-6",
-        "-lr", "-8", "-ps", "1",
+        "46.6777", "-vv", "46.6777", "-x", "128", "-y", "128", "-dp", "1024", "-ms", "0.067",
+        "-ds", ".3", "-dt", ".1", "-dc", ".5", "-dr", "1", "-ab", "1", "-aa", "0", "-ad", "64",
+        "-as", "0", "-av", "0.011", "0.011", "0.011", "-u+", "-st", ".02", "-ss", "32", "-lw",
+        "1e-6", "-lr", "-8", "-ps", "1",
     ];
     let oct_s = oct.to_str().unwrap();
     args.push(oct_s);

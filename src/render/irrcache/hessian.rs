@@ -1,39 +1,39 @@
-//! A record's two radii and their direction from the Hessian of its hemisphere
-//! (RADIANCE 5+, after Schwarzhaupt, Jensen and Jarosz, "Practical Hessian-based error
-//! control for irradiance caching", 2012).
+//! A record's two radii, their direction and its translational gradient, all from the mesh
+//! of its hemisphere's sample points (RADIANCE 5+, after Schwarzhaupt, Jensen and Jarosz,
+//! "Practical Hessian-based error control for irradiance caching", 2012).
 //!
-//! The sample rays' hit points, joined as the stratified grid joins them (`nt` rings of
-//! `np` points about the normal; each cell between two rings cut into two triangles; the
-//! innermost ring closes a cap), form a mesh the point sees. Each polygon shines with
-//! the relative brightness of its farthest vertex (the background of an occluding edge).
-//! The irradiance at a point `x` moved in the tangent plane, the polygons held fixed in
+//! The sample rays' hit points, joined as the square grid of divisions joins them (each
+//! cell of four neighbouring samples cut into two triangles; the grid's border lies near
+//! the horizon), form a mesh the point sees. Each triangle shines with the relative
+//! brightness of its farthest vertex (the background of an occluding edge). The
+//! irradiance at a point `x` moved in the tangent plane, the triangles held fixed in
 //! space, is Lambert's contour sum
 //!
 //! `E(x) = 1/(2 pi) sum_edges (L_left - L_right) angle(a, b) n . (a x b) / |a x b|`
 //!
 //! with `a`, `b` the edge's end points relative to `x` and `L_left`, `L_right` the
-//! polygons on either side (zero beyond the outermost ring). Its second derivatives in the
-//! tangent plane form the 2 x 2 Hessian, taken edge by edge in closed form
-//! ([`edge_hessian`], as RADIANCE's `ambcomp.c` does: one arc tangent per edge); an
-//! eigenvalue `l` gives the radius `(4 / |l|)^(1/4)` along its eigenvector, as RADIANCE
-//! takes it.
+//! triangles on either side (zero beyond the border). Its first and second derivatives in
+//! the tangent plane, taken edge by edge in closed form ([`edge_terms`], one arc tangent
+//! per edge, as RADIANCE's `ambcomp.c`), give the translational gradient and the 2 x 2
+//! Hessian; an eigenvalue `l` gives the radius `(4 / |l|)^(1/4)` along its eigenvector, as
+//! RADIANCE takes it.
 //!
 //! Brightness is normalised to a mean of 1 (99 % from the samples, plus 1 % everywhere so
-//! that the mesh's geometry always counts; a black hemisphere is all geometry).
+//! that the mesh's geometry always counts); a black hemisphere is all geometry and has no
+//! gradient.
 
 use crate::material::FTINY;
 use crate::sampling::basis;
 use glam::DVec3;
 use std::f64::consts::PI;
 
-/// The mesh of one hemisphere: `points[i * np + j]` is the hit point of theta stratum
-/// `i`, phi stratum `j` (escaping rays at a far but finite distance), with its
-/// brightness and the distance its ray travelled.
+/// The mesh of one hemisphere: `points[i * ns + j]` is the hit point of division row `i`,
+/// column `j` of the `ns` x `ns` grid (escaping rays at a far but finite distance), with
+/// its brightness and the distance its ray travelled.
 pub struct SampleMesh<'a> {
     pub origin: DVec3,
     pub normal: DVec3,
-    pub nt: usize,
-    pub np: usize,
+    pub ns: usize,
     pub points: &'a [DVec3],
     pub brightness: &'a [f64],
     pub distances: &'a [f64],
@@ -46,12 +46,22 @@ pub struct HessianRadii {
     pub radii: [f64; 2],
 }
 
-/// The tangent-plane Hessian of the relative irradiance `[[uu, uv], [uv, vv]]` in the
-/// hemisphere's `basis(normal)` axes.
-pub fn hessian(mesh: &SampleMesh<'_>) -> Option<[f64; 3]> {
-    let (nt, np) = (mesh.nt, mesh.np);
-    let n = nt * np;
-    if nt == 0 || np < 3 || mesh.points.len() != n || mesh.brightness.len() != n {
+/// What the mesh gives a record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshTerms {
+    /// `None` where the Hessian is flat (the record then takes the largest radius).
+    pub principal: Option<HessianRadii>,
+    /// Relative translational gradient in the tangent plane (zero for a black hemisphere).
+    pub pos_gradient: DVec3,
+}
+
+/// The tangent-plane Hessian of the relative irradiance `[[uu, uv], [uv, vv]]` and its
+/// gradient `[u, v]` in the hemisphere's `basis(normal)` axes; the gradient is zero when
+/// the hemisphere is black.
+pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
+    let ns = mesh.ns;
+    let n = ns * ns;
+    if ns < 2 || mesh.points.len() != n || mesh.brightness.len() != n {
         return None;
     }
     let rel: Vec<DVec3> = mesh.points.iter().map(|p| *p - mesh.origin).collect();
@@ -60,15 +70,16 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<[f64; 3]> {
         return None;
     }
     let total: f64 = mesh.brightness.iter().sum();
-    let level: Vec<f64> = if total > FTINY {
+    let lit = total > FTINY;
+    let level: Vec<f64> = if lit {
         let k = 0.99 * n as f64 / total;
         mesh.brightness.iter().map(|b| b * k + 0.01).collect()
     } else {
         vec![1.0; n]
     };
-    let at = |i: usize, j: usize| i * np + j % np;
+    let at = |i: usize, j: usize| i * ns + j;
     let dist = |k: usize| mesh.distances.get(k).copied().unwrap_or(f64::INFINITY);
-    let farthest = |ks: &[usize]| {
+    let farthest = |ks: [usize; 3]| {
         let mut best = ks[0];
         for &k in &ks[1..] {
             if dist(k) > dist(best) {
@@ -77,42 +88,66 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<[f64; 3]> {
         }
         level[best]
     };
-    // Cell (i, j) between rings i and i+1: `upper` holds (i,j), (i,j+1), (i+1,j); `lower`
-    // (i,j+1), (i+1,j+1), (i+1,j).
-    let upper = |i: usize, j: usize| farthest(&[at(i, j), at(i, j + 1), at(i + 1, j)]);
-    let lower = |i: usize, j: usize| farthest(&[at(i, j + 1), at(i + 1, j + 1), at(i + 1, j)]);
-    let cap = farthest(&(0..np).collect::<Vec<_>>());
-    // Every edge once, oriented so that `coef` is (left - right) polygon value.
+    // Cell (i, j): `first` holds (i,j), (i,j+1), (i+1,j); `second` (i,j+1), (i+1,j+1),
+    // (i+1,j), each traversed in that order; zero outside the grid.
+    let cells = ns - 1;
+    let first = |i: usize, j: usize| {
+        if i < cells && j < cells {
+            farthest([at(i, j), at(i, j + 1), at(i + 1, j)])
+        } else {
+            0.0
+        }
+    };
+    let second = |i: usize, j: usize| {
+        if i < cells && j < cells {
+            farthest([at(i, j + 1), at(i + 1, j + 1), at(i + 1, j)])
+        } else {
+            0.0
+        }
+    };
+    // Every edge once with the value of the triangle that traverses it forwards minus the
+    // one that traverses it backwards: rows (i,j) -> (i,j+1), columns (i,j) -> (i+1,j),
+    // diagonals (i,j+1) -> (i+1,j).
     let mut edges: Vec<(usize, usize, f64)> = Vec::with_capacity(3 * n);
-    for i in 0..nt {
-        for j in 0..np {
-            // Ring edge in increasing phi: left is the polygon inside the ring.
-            let left = if i == 0 { cap } else { lower(i - 1, j) };
-            let right = if i + 1 < nt { upper(i, j) } else { 0.0 };
-            edges.push((at(i, j), at(i, j + 1), left - right));
-            if i + 1 < nt {
-                // Radial edge outward: left is this cell's upper triangle.
-                let before = lower(i, (j + np - 1) % np);
-                edges.push((at(i, j), at(i + 1, j), upper(i, j) - before));
-                // Diagonal from (i+1, j) to (i, j+1).
-                edges.push((at(i + 1, j), at(i, j + 1), upper(i, j) - lower(i, j)));
+    for i in 0..ns {
+        for j in 0..ns {
+            if j < cells {
+                let above = if i > 0 { second(i - 1, j) } else { 0.0 };
+                edges.push((at(i, j), at(i, j + 1), first(i, j) - above));
+            }
+            if i < cells {
+                let before = if j > 0 { second(i, j - 1) } else { 0.0 };
+                edges.push((at(i, j), at(i + 1, j), before - first(i, j)));
+                if j < cells {
+                    edges.push((at(i, j + 1), at(i + 1, j), first(i, j) - second(i, j)));
+                }
             }
         }
     }
-    edges.retain(|e| e.2 != 0.0);
     let (u, v) = basis(mesh.normal);
-    let mut sum = [0.0; 3];
+    let mut hess = [0.0; 3];
+    let mut grad = [0.0; 2];
     for &(a, b, coef) in &edges {
-        let [uu, uv, vv] = edge_hessian(rel[a], rel[b], mesh.normal, u, v);
-        sum[0] += coef * uu;
-        sum[1] += coef * uv;
-        sum[2] += coef * vv;
+        if coef == 0.0 {
+            continue;
+        }
+        let (g, h) = edge_terms(rel[a], rel[b], mesh.normal, u, v);
+        for k in 0..3 {
+            hess[k] += coef * h[k];
+        }
+        grad[0] += coef * g[0];
+        grad[1] += coef * g[1];
     }
-    sum.iter().all(|x| x.is_finite()).then_some(sum)
+    // (The triangles as listed are traversed clockwise as the point sees them, the
+    // orientation of Lambert's sum: the uniform-ceiling test checks the sign.)
+    if !lit {
+        grad = [0.0; 2];
+    }
+    (hess.iter().chain(&grad).all(|x| x.is_finite())).then_some((hess, grad))
 }
 
-/// The tangent-plane second derivatives `[uu, uv, vv]` of one edge's term of Lambert's
-/// formula, `f(x) = n . (a x b) I / (2 pi)` with `a = A - x`, `b = B - x` and
+/// The tangent-plane first derivatives `[u, v]` and second derivatives `[uu, uv, vv]` of
+/// one edge's term of Lambert's formula, `f(x) = n . (a x b) I / (2 pi)` with `a = A - x`, `b = B - x` and
 /// `I = integral over t in [0, 1] of |a + t e|^-2` (`e = B - A`), at `x = 0`; in closed
 /// form, one `atan2` per edge (the angle that gives `I`), where central differences of
 /// `f` took seven.
@@ -120,10 +155,10 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<[f64; 3]> {
 /// With `L = n . (a x e)` (linear in `x`, gradient `n x e`) and `Q(t) = |a + t e|^2`:
 /// `grad I = 2 integral (a + t e) Q^-2`, `hess I = -2 Id integral Q^-2 + 8 integral
 /// (a + t e)(a + t e)^T Q^-3`, and `hess f = (grad L grad I^T + grad I grad L^T +
-/// L hess I) / (2 pi)`. The integrals of `t^k Q^-m` follow from `I` by the usual
+/// L hess I) / (2 pi)`, `grad f = (I grad L + L grad I) / (2 pi)`. The integrals of `t^k Q^-m` follow from `I` by the usual
 /// reduction formulas for a quadratic `Q = s t^2 + 2 q t + p` of discriminant
 /// `D = p s - q^2 = |a x e|^2`.
-fn edge_hessian(a: DVec3, b: DVec3, normal: DVec3, u: DVec3, v: DVec3) -> [f64; 3] {
+fn edge_terms(a: DVec3, b: DVec3, normal: DVec3, u: DVec3, v: DVec3) -> ([f64; 2], [f64; 3]) {
     let e = b - a;
     let c = a.cross(b);
     let d = c.length_squared();
@@ -131,7 +166,7 @@ fn edge_hessian(a: DVec3, b: DVec3, normal: DVec3, u: DVec3, v: DVec3) -> [f64; 
     // A (nearly) degenerate edge, in line with the point, subtends nothing; below this
     // the reduction formulas would lose every digit to cancellation.
     if d.is_nan() || d <= 1e-12 * p * s || s <= 0.0 {
-        return [0.0; 3];
+        return ([0.0; 2], [0.0; 3]);
     }
     let pb = b.length_squared(); // Q(1)
     let root = d.sqrt();
@@ -158,17 +193,34 @@ fn edge_hessian(a: DVec3, b: DVec3, normal: DVec3, u: DVec3, v: DVec3) -> [f64; 
     let hvv = second(av, ev, av, ev, 1.0);
     let huv = second(au, eu, av, ev, 0.0);
     let k = 1.0 / (2.0 * PI);
-    [
-        k * (2.0 * lu * iu + l * huu),
-        k * (lu * iv + iu * lv + l * huv),
-        k * (2.0 * lv * iv + l * hvv),
-    ]
+    (
+        [k * (lu * i1 + l * iu), k * (lv * i1 + l * iv)],
+        [
+            k * (2.0 * lu * iu + l * huu),
+            k * (lu * iv + iu * lv + l * huv),
+            k * (2.0 * lv * iv + l * hvv),
+        ],
+    )
 }
 
-/// The principal radii of the mesh's Hessian, `None` where it is flat (the record then
-/// takes the largest radius).
-pub fn principal_radii(mesh: &SampleMesh<'_>) -> Option<HessianRadii> {
-    let [uu, uv, vv] = hessian(mesh)?;
+/// The principal radii of the mesh's Hessian and its translational gradient.
+pub fn mesh_terms(mesh: &SampleMesh<'_>) -> MeshTerms {
+    let Some(([uu, uv, vv], [gu, gv])) = hessian(mesh) else {
+        return MeshTerms {
+            principal: None,
+            pos_gradient: DVec3::ZERO,
+        };
+    };
+    let (tu, tv) = basis(mesh.normal);
+    MeshTerms {
+        principal: principal_radii([uu, uv, vv], tu, tv),
+        pos_gradient: tu * gu + tv * gv,
+    }
+}
+
+/// The principal radii of a tangent-plane Hessian in the axes `tu`, `tv`, `None` where it
+/// is flat.
+fn principal_radii([uu, uv, vv]: [f64; 3], tu: DVec3, tv: DVec3) -> Option<HessianRadii> {
     let mean = 0.5 * (uu + vv);
     let spread = (0.25 * (uu - vv) * (uu - vv) + uv * uv).sqrt();
     let (l1, l2) = (mean + spread, mean - spread);
@@ -182,7 +234,6 @@ pub fn principal_radii(mesh: &SampleMesh<'_>) -> Option<HessianRadii> {
     if steep.abs() <= tiny || flat.abs() <= tiny {
         return None;
     }
-    let (tu, tv) = basis(mesh.normal);
     // Eigenvector of `steep`: (uv, steep - uu) or (steep - vv, uv), whichever is longer.
     let (x, y) = if (steep - uu).abs() + uv.abs() >= (steep - vv).abs() + uv.abs() {
         (uv, steep - uu)
@@ -207,20 +258,15 @@ pub fn principal_radii(mesh: &SampleMesh<'_>) -> Option<HessianRadii> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sampling::stratified_cosine;
+    use crate::sampling::square_cosine;
 
-    /// A hemisphere about +z whose rays hit the plane z = `height`, each hit shining
-    /// `shade(hit point)`.
-    fn ceiling(
-        nt: usize,
-        np: usize,
-        height: f64,
-        shade: impl Fn(DVec3) -> f64,
-    ) -> Vec<(DVec3, f64, f64)> {
+    /// A hemisphere about +z whose rays (cell centres) hit the plane z = `height`, each
+    /// hit shining `shade(hit point)`.
+    fn ceiling(ns: usize, height: f64, shade: impl Fn(DVec3) -> f64) -> Vec<(DVec3, f64, f64)> {
         let mut out = Vec::new();
-        for i in 0..nt {
-            for j in 0..np {
-                let d = stratified_cosine(DVec3::Z, i, j, nt, np, 0.5, 0.5);
+        for i in 0..ns {
+            for j in 0..ns {
+                let d = square_cosine(DVec3::Z, i, j, ns, 0.5, 0.5);
                 let t = height / d.z;
                 let p = d * t;
                 out.push((p, shade(p), t));
@@ -231,8 +277,7 @@ mod tests {
 
     fn mesh_of<'a>(
         s: &'a [(DVec3, f64, f64)],
-        nt: usize,
-        np: usize,
+        ns: usize,
         store: &'a mut (Vec<DVec3>, Vec<f64>, Vec<f64>),
     ) -> SampleMesh<'a> {
         store.0 = s.iter().map(|x| x.0).collect();
@@ -241,8 +286,7 @@ mod tests {
         SampleMesh {
             origin: DVec3::ZERO,
             normal: DVec3::Z,
-            nt,
-            np,
+            ns,
             points: &store.0,
             brightness: &store.1,
             distances: &store.2,
@@ -265,7 +309,7 @@ mod tests {
     }
 
     #[test]
-    fn closed_form_edge_hessians_match_central_differences() {
+    fn closed_form_edge_terms_match_central_differences() {
         // Edges as a hemisphere's mesh makes them: short and long, near and far, one end
         // much nearer than the other (an occluding edge), in every orientation. Central
         // differences of the exact term with step h (relative 1e-3 of the nearer end)
@@ -276,8 +320,7 @@ mod tests {
         let n = DVec3::Z;
         let (u, v) = basis(n);
         for case in 0..200 {
-            let dir =
-                |rng: &mut rand_pcg::Pcg64| stratified_cosine(n, 0, 0, 1, 1, rng.gen(), rng.gen());
+            let dir = |rng: &mut rand_pcg::Pcg64| square_cosine(n, 0, 0, 1, rng.gen(), rng.gen());
             let a = dir(&mut rng) * (0.05 + 5.0 * rng.gen::<f64>());
             let b = if case % 2 == 0 {
                 // A neighbouring sample: a small turn of a's direction.
@@ -290,7 +333,7 @@ mod tests {
             } else {
                 dir(&mut rng) * (0.05 + 50.0 * rng.gen::<f64>())
             };
-            let got = edge_hessian(a, b, n, u, v);
+            let (grad, got) = edge_terms(a, b, n, u, v);
             let h = 1e-3 * a.length().min(b.length());
             let f = |d: DVec3| edge_term(a - d, b - d, n);
             let (f0, fu, fv) = (f(DVec3::ZERO), f(u * h), f(v * h));
@@ -309,21 +352,31 @@ mod tests {
                     "case {case}, entry {k}: {got:?} vs {want:?} (a {a:?}, b {b:?})"
                 );
             }
+            let want = [(fu - fmu) / (2.0 * h), (fv - fmv) / (2.0 * h)];
+            let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for k in 0..2 {
+                assert!(
+                    (grad[k] - want[k]).abs() <= 1e-4 * scale + 1e-12,
+                    "case {case}, gradient {k}: {grad:?} vs {want:?}"
+                );
+            }
         }
     }
 
     #[test]
     fn a_uniform_ceiling_has_the_curvature_of_its_disk() {
-        // Uniform brightness: only the outermost ring (a 41-gon on the ceiling) counts, so
-        // the Hessian is that of the form factor of a disk of the ring's radius,
-        // isotropic. Tolerance 3 %: the polygon's area is 0.4 % short of the disk's and
-        // its edges bend the curvature a little more; the central differences are far
-        // finer (relative step 1e-3).
-        let (nt, np, h) = (13, 41, 0.7);
-        let s = ceiling(nt, np, h, |_| 1.0);
-        let ring = s[(nt - 1) * np].0.truncate().length();
+        // Uniform brightness: only the grid's border (its outermost cells' centres lie on
+        // one circle of the concentric map, a 4 (ns - 1)-gon on the ceiling) counts, so
+        // the Hessian is that of the form factor of a disk of that radius, isotropic, and
+        // there is no gradient. Tolerance 3 %: the polygon's area is 0.4 % short of the
+        // disk's and its edges bend the curvature a little more; the central differences
+        // are far finer (relative step 1e-3).
+        let (ns, h) = (23, 0.7);
+        let s = ceiling(ns, h, |_| 1.0);
+        let ring = s[0].0.truncate().length();
+        assert!((s[ns - 1].0.truncate().length() - ring).abs() < 1e-9 * ring);
         let mut store = Default::default();
-        let [uu, uv, vv] = hessian(&mesh_of(&s, nt, np, &mut store)).unwrap();
+        let ([uu, uv, vv], [gu, gv]) = hessian(&mesh_of(&s, ns, &mut store)).unwrap();
         let d = 1e-3;
         let expect = (disk_form_factor(d, ring, h) - 2.0 * disk_form_factor(0.0, ring, h)
             + disk_form_factor(-d, ring, h))
@@ -339,6 +392,36 @@ mod tests {
             );
         }
         assert!(uv.abs() < 0.03 * expect.abs());
+        assert!(gu.abs() < 1e-9 && gv.abs() < 1e-9, "{gu} {gv}");
+    }
+
+    #[test]
+    fn translational_gradient_under_a_linear_ceiling() {
+        // A ceiling at height h whose radiance grows linearly along x, L = a + b x: the
+        // mean radiance seen from (x0, 0, 0) is a + b x0 (the offsets average out), so the
+        // relative gradient is (b / a, 0, 0) at x0 = 0, less the 1 % of the normalisation
+        // that does not vary. Tolerance 10 %: the mesh's triangles are lit by one vertex
+        // each, on 16 x 16 cells.
+        let (a, b, h) = (1.0, 0.4, 0.5);
+        let ns = 16;
+        let s = ceiling(ns, h, |p| (a + b * p.x).max(0.0));
+        let mut store = Default::default();
+        let terms = mesh_terms(&mesh_of(&s, ns, &mut store));
+        let expect = DVec3::new(0.99 * b / a, 0.0, 0.0);
+        assert!(
+            (terms.pos_gradient - expect).length() < 0.1 * expect.length(),
+            "{:?} vs {expect:?}",
+            terms.pos_gradient
+        );
+        // Turned to y, the gradient turns with it.
+        let s = ceiling(ns, h, |p| (a + b * p.y).max(0.0));
+        let terms = mesh_terms(&mesh_of(&s, ns, &mut store));
+        let expect = DVec3::new(0.0, 0.99 * b / a, 0.0);
+        assert!(
+            (terms.pos_gradient - expect).length() < 0.1 * expect.length(),
+            "{:?} vs {expect:?}",
+            terms.pos_gradient
+        );
     }
 
     #[test]
@@ -346,15 +429,15 @@ mod tests {
         // A ceiling with a bright band along y (|x| < 0.3): the irradiance changes fast
         // across the band and slowly along it, so the smaller radius points along x and
         // is clearly smaller (the band's two edges run along y).
-        let (nt, np) = (13, 41);
-        let s = ceiling(nt, np, 1.0, |p| if p.x.abs() < 0.3 { 10.0 } else { 1.0 });
+        let ns = 23;
+        let s = ceiling(ns, 1.0, |p| if p.x.abs() < 0.3 { 10.0 } else { 1.0 });
         let mut store = Default::default();
-        let r = principal_radii(&mesh_of(&s, nt, np, &mut store)).unwrap();
+        let r = mesh_terms(&mesh_of(&s, ns, &mut store)).principal.unwrap();
         assert!(r.u.x.abs() > 0.95, "u {:?}", r.u);
         assert!(r.radii[0] < 0.8 * r.radii[1], "radii {:?}", r.radii);
         // Turning the band by 90 degrees turns u with it.
-        let s = ceiling(nt, np, 1.0, |p| if p.y.abs() < 0.3 { 10.0 } else { 1.0 });
-        let r = principal_radii(&mesh_of(&s, nt, np, &mut store)).unwrap();
+        let s = ceiling(ns, 1.0, |p| if p.y.abs() < 0.3 { 10.0 } else { 1.0 });
+        let r = mesh_terms(&mesh_of(&s, ns, &mut store)).principal.unwrap();
         assert!(r.u.y.abs() > 0.95, "u {:?}", r.u);
     }
 
@@ -363,12 +446,14 @@ mod tests {
         // The form factor's curvature grows as 1/h^2, and a radius is (4/|l|)^(1/4), so
         // halving the height shrinks the radii by sqrt(2) (RADIANCE's radii are not scale
         // free: they go as the square root of the scene's lengths).
-        let (nt, np) = (8, 25);
+        let ns = 14;
         let mut store = Default::default();
-        let far =
-            principal_radii(&mesh_of(&ceiling(nt, np, 2.0, |_| 1.0), nt, np, &mut store)).unwrap();
-        let near =
-            principal_radii(&mesh_of(&ceiling(nt, np, 1.0, |_| 1.0), nt, np, &mut store)).unwrap();
+        let far = mesh_terms(&mesh_of(&ceiling(ns, 2.0, |_| 1.0), ns, &mut store))
+            .principal
+            .unwrap();
+        let near = mesh_terms(&mesh_of(&ceiling(ns, 1.0, |_| 1.0), ns, &mut store))
+            .principal
+            .unwrap();
         let ratio = far.radii[0] / near.radii[0];
         assert!((ratio - 2f64.sqrt()).abs() < 1e-6, "{ratio}");
     }

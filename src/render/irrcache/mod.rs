@@ -29,7 +29,7 @@ mod wave;
 
 pub use file::CacheFileError;
 pub(crate) use gradient::{estimate, Hemisphere};
-pub use hessian::{principal_radii, HessianRadii, SampleMesh};
+pub use hessian::{mesh_terms, HessianRadii, MeshTerms, SampleMesh};
 pub use record::{Query, Record};
 pub use wave::{run_units, wave_stats, WaveStats};
 

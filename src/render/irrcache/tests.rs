@@ -1,6 +1,6 @@
 use super::store::Store;
 use super::*;
-use crate::sampling::stratified_cosine;
+use crate::sampling::square_cosine;
 
 fn settings(accuracy: f64, ar: i32) -> CacheSettings {
     CacheSettings::new(accuracy, ar, DVec3::ZERO, DVec3::splat(10.0))
@@ -101,40 +101,39 @@ fn gradients_interpolate_a_linearly_lit_plane_better() {
     let (a, b, h) = (1.0, 0.5, 0.5);
     let s = CacheSettings::new(0.3, 16, DVec3::splat(-2.0), DVec3::splat(2.0));
     let mut store = Store::new(s.origin, s.size, s.accuracy);
-    let (nt, np) = (12, 38);
+    let ns = 21;
     for k in 0..8 {
         let x0 = -1.4 + 0.4 * k as f64;
         let origin = DVec3::new(x0, 0.0, 0.0);
         let mut values = Vec::new();
         let mut distances = Vec::new();
         let mut points = Vec::new();
-        for i in 0..nt {
-            for j in 0..np {
-                let w = stratified_cosine(DVec3::Z, i, j, nt, np, 0.5, 0.5);
+        let mut directions = Vec::new();
+        for i in 0..ns {
+            for j in 0..ns {
+                let w = square_cosine(DVec3::Z, i, j, ns, 0.5, 0.5);
                 let r = h / w.z;
-                values.push(Rgb::gray(a + b * (x0 + r * w.x)));
+                values.push(Rgb::gray((a + b * (x0 + r * w.x)).max(0.0)));
                 distances.push(r);
                 points.push(origin + w * r);
+                directions.push(w);
             }
         }
         let e = estimate(&Hemisphere {
             normal: DVec3::Z,
-            nt,
-            np,
             values: &values,
-            distances: &distances,
+            directions: &directions,
         });
         let brightness: Vec<f64> = values.iter().map(|v| v.bright()).collect();
-        let principal = principal_radii(&SampleMesh {
+        let terms = mesh_terms(&SampleMesh {
             origin,
             normal: DVec3::Z,
-            nt,
-            np,
+            ns,
             points: &points,
             brightness: &brightness,
             distances: &distances,
         });
-        let (radii, u, pos_gradient) = s.radii(principal, DVec3::Z, e.pos_gradient, 1.0);
+        let (radii, u, pos_gradient) = s.radii(terms.principal, DVec3::Z, terms.pos_gradient, 1.0);
         store.insert(Record {
             position: origin,
             normal: DVec3::Z,
