@@ -295,7 +295,8 @@ impl AnisoShade {
                 {
                     rays.push(SpecularRay {
                         dir,
-                        weight: self.scolor * (adj / n as f64),
+                        weight: self.scolor / n as f64,
+                        adjust: adj,
                         kind: SpawnKind::SampledReflection,
                         medium: Medium::Inherit,
                     });
@@ -311,6 +312,7 @@ impl AnisoShade {
                     rays.push(SpecularRay {
                         dir,
                         weight: tcoef / n as f64,
+                        adjust: 1.0,
                         kind: SpawnKind::SampledTransmission,
                         medium: Medium::Inherit,
                     });

@@ -120,6 +120,7 @@ pub(super) fn shade(m: &BrdfFunc, frame: &ShadingFrame, ray: &RayVars) -> BrdfSh
         SpecularRay {
             dir,
             weight,
+            adjust: 1.0,
             kind: SpawnKind::Transmitted,
             medium: Medium::Inherit,
         }
@@ -129,6 +130,7 @@ pub(super) fn shade(m: &BrdfFunc, frame: &ShadingFrame, ray: &RayVars) -> BrdfSh
         .map(|weight| SpecularRay {
             dir: (frame.dir + o.pnorm * (2.0 * o.pdot)).normalize(),
             weight,
+            adjust: 1.0,
             kind: SpawnKind::Reflected,
             medium: Medium::Inherit,
         });

@@ -139,6 +139,7 @@ impl Dielectric {
                     Some(SpecularRay {
                         dir: dir.normalize(),
                         weight: Rgb::gray(t),
+                        adjust: 1.0,
                         kind: SpawnKind::Refracted,
                         medium: beyond,
                     }),
@@ -150,6 +151,7 @@ impl Dielectric {
             reflected: SpecularRay {
                 dir: reflected.normalize(),
                 weight: Rgb::gray(refl),
+                adjust: 1.0,
                 kind: SpawnKind::Reflected,
                 medium: incident.unwrap_or(Medium::Inherit),
             },

@@ -103,12 +103,14 @@ impl Glass {
             reflected: SpecularRay {
                 dir: (o.dir + o.pnorm * (2.0 * o.pdot)).normalize(),
                 weight: refl,
+                adjust: 1.0,
                 kind: SpawnKind::Reflected,
                 medium: Medium::Inherit,
             },
             transmitted: SpecularRay {
                 dir: through,
                 weight: trans,
+                adjust: 1.0,
                 kind: SpawnKind::Transmitted,
                 medium: Medium::Inherit,
             },

@@ -17,6 +17,7 @@ impl Default for SpecularRay {
         SpecularRay {
             dir: glam::DVec3::ZERO,
             weight: super::Rgb::BLACK,
+            adjust: 1.0,
             kind: SpawnKind::Reflected,
             medium: Medium::Inherit,
         }

@@ -46,6 +46,7 @@ impl Mirror {
         Some(SpecularRay {
             dir: o.mirror_dir(),
             weight: self.color * frame.pattern,
+            adjust: 1.0,
             kind: SpawnKind::Reflected,
             medium: Medium::Inherit,
         })

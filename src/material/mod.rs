@@ -179,6 +179,7 @@ impl ShadowHit {
             Some(weight) => ShadowHit::Through(SpecularRay {
                 dir,
                 weight,
+                adjust: 1.0,
                 kind: SpawnKind::Transmitted,
                 medium: Medium::Inherit,
             }),

@@ -341,6 +341,7 @@ impl NormalShade {
             rays.push(SpecularRay {
                 dir: self.prdir,
                 weight: tcoef,
+                adjust: 1.0,
                 kind: SpawnKind::Transmitted,
                 medium: Medium::Inherit,
             });
@@ -349,6 +350,7 @@ impl NormalShade {
             rays.push(SpecularRay {
                 dir: self.o.mirror_dir(),
                 weight: self.scolor,
+                adjust: 1.0,
                 kind: SpawnKind::Reflected,
                 medium: Medium::Inherit,
             });
@@ -366,7 +368,8 @@ impl NormalShade {
                 {
                     rays.push(SpecularRay {
                         dir,
-                        weight: self.scolor * (adj / n as f64),
+                        weight: self.scolor / n as f64,
+                        adjust: adj,
                         kind: SpawnKind::SampledReflection,
                         medium: Medium::Inherit,
                     });
@@ -381,6 +384,7 @@ impl NormalShade {
                     rays.push(SpecularRay {
                         dir,
                         weight: tcoef / n as f64,
+                        adjust: 1.0,
                         kind: SpawnKind::SampledTransmission,
                         medium: Medium::Inherit,
                     });

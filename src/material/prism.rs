@@ -170,6 +170,7 @@ impl Prism {
             *slot = self.redirect(n, ray, DVec3::ZERO).map(|r| SpecularRay {
                 dir: r.dir,
                 weight: super::Rgb::gray(r.coef),
+                adjust: 1.0,
                 kind: SpawnKind::Refracted,
                 medium: Medium::Inherit,
             });

@@ -255,7 +255,7 @@ fn eval_albedo(shade: &Shade, n: usize, bin: impl Fn(DVec3) -> bool) -> Stat {
     st
 }
 
-/// Samples of the renderer's specular rays: `E[sum of weight * in_bin(dir)]`.
+/// Samples of the renderer's specular rays: `E[sum of weight * adjust * in_bin(dir)]`.
 fn sampled_albedo(shade: &Shade, n: usize, bin: impl Fn(DVec3) -> bool) -> Stat {
     let mut r = rng();
     let params = ShadeParams::default();
@@ -265,7 +265,7 @@ fn sampled_albedo(shade: &Shade, n: usize, bin: impl Fn(DVec3) -> bool) -> Stat 
         st.add(
             rays.iter()
                 .filter(|ray| bin(ray.dir))
-                .map(|ray| ray.weight.avg())
+                .map(|ray| ray.weight.avg() * ray.adjust)
                 .sum(),
         );
     }
@@ -831,7 +831,7 @@ fn renderer_and_photon_furnaces_agree() {
                 let total = shade
                     .specular_rays(&params, 1.0, &mut r)
                     .iter()
-                    .fold(ambient, |a, ray| a + ray.weight);
+                    .fold(ambient, |a, ray| a + ray.weight * ray.adjust);
                 for (st, v) in back.iter_mut().zip(total.to_array()) {
                     st.add(v);
                 }

@@ -544,6 +544,7 @@ impl WgmdShade {
             rays.push(SpecularRay {
                 dir: self.prdir,
                 weight: t.scol,
+                adjust: 1.0,
                 kind: SpawnKind::Transmitted,
                 medium: Medium::Inherit,
             });
@@ -556,6 +557,7 @@ impl WgmdShade {
             rays.push(SpecularRay {
                 dir: d.normalize(),
                 weight: r.scol,
+                adjust: 1.0,
                 kind: SpawnKind::Reflected,
                 medium: Medium::Inherit,
             });
@@ -570,7 +572,8 @@ impl WgmdShade {
                     if let Some((dir, adj)) = lobe.sample_reflection(self.dir, ron, rod, xa, xb) {
                         rays.push(SpecularRay {
                             dir,
-                            weight: r.scol * (adj / n as f64),
+                            weight: r.scol / n as f64,
+                            adjust: adj,
                             kind: SpawnKind::SampledReflection,
                             medium: Medium::Inherit,
                         });
@@ -587,6 +590,7 @@ impl WgmdShade {
                         rays.push(SpecularRay {
                             dir,
                             weight: t.scol / n as f64,
+                            adjust: 1.0,
                             kind: SpawnKind::SampledTransmission,
                             medium: Medium::Inherit,
                         });

@@ -515,7 +515,7 @@ impl Tracer {
                 eye_dist: st.eye_dist,
             };
             let (v, len) = self.radiance(hit.spawn_ray(r.dir), &child, rng);
-            value += v * r.weight * scale;
+            value += v * r.weight * (r.adjust * scale);
             if !r.kind.is_sampled() && r.weight.bright() > strongest {
                 strongest = r.weight.bright();
                 extra = len;
