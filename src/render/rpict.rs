@@ -18,12 +18,13 @@
 //! same way on any thread count.
 
 use super::counter::count_rays;
-use super::irrcache::run_units;
+use super::irrcache::run_stages;
 use super::tracer::{RayTracer, TraceRequest};
 use crate::geom::Ray;
 use crate::material::Rgb;
 use crate::sampling::{stream, uniform};
 use crate::view::{pixel_position, Camera};
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Sample-stream domain of pixel jitter.
@@ -117,63 +118,307 @@ pub fn render<E>(
     if xres == 0 || yres == 0 {
         return Ok(RenderStats::default());
     }
-    let cache = tracer.irradiance_cache();
     let step = opts.sample_spacing.max(1);
-    let traced_rows = grid(yres, step);
-    let mut previous: Option<(usize, Vec<Rgb>)> = None;
-    let mut rows_done = 0;
-    let mut out = vec![[0f32; 3]; xres];
-    let mut send = |row: usize, line: &[Rgb], rows_done: &mut usize| -> Result<(), E> {
-        for (o, c) in out.iter_mut().zip(line) {
-            *o = [c.r as f32, c.g as f32, c.b as f32];
-        }
-        *rows_done += 1;
-        emit(row, &out)
+    let order = if std::env::var_os("RP_ROWBYROW").is_some() { StageOrder::RowByRow } else { STAGE_ORDER }; // TEMP
+    let mut bands = Bands::new(xres, yres, step, order);
+    let mut sink = Sink {
+        out: vec![[0f32; 3]; xres],
+        emit: &mut emit,
+        failure: None,
     };
-    for &row in &traced_rows {
-        let line = sampler.row(row, step);
-        if let Some((top, above)) = previous.take() {
-            send(top, &above, &mut rows_done)?;
-            // Fill the rows between two traced rows, column by column.
-            let gap = row - top;
-            if gap > 1 {
-                let xs: Vec<usize> = (0..xres).collect();
-                let columns: Vec<(Vec<Rgb>, u64)> =
-                    run_units(cache, &xs, UNIT_PIXELS, WAVE_UNITS, |&x| {
-                        let mut col = vec![Rgb::BLACK; gap + 1];
-                        col[0] = above[x];
-                        col[gap] = line[x];
-                        let mut rays = 0;
-                        sampler.fill(&mut col, 0, gap, |i| (x, top + i), &mut rays);
-                        (col, rays)
-                    });
-                sampler.count(columns.iter().map(|c| c.1));
-                let mut between = vec![Rgb::BLACK; xres];
-                for i in 1..gap {
-                    for (b, (col, _)) in between.iter_mut().zip(&columns) {
-                        *b = col[i];
-                    }
-                    send(top + i, &between, &mut rows_done)?;
-                }
+    let source = |done: Option<Vec<(Vec<Rgb>, u64)>>| {
+        if let Some(results) = done {
+            sampler.count(results.iter().map(|r| r.1));
+            if bands.commit(results, &mut |row, line| sink.deliver(row, line)) {
+                progress(Progress {
+                    rows_done: bands.rows_done,
+                    rows: yres,
+                    rays: sampler.rays.load(Ordering::Relaxed),
+                });
             }
-            progress(Progress {
-                rows_done,
-                rows: yres,
-                rays: sampler.rays.load(Ordering::Relaxed),
-            });
         }
-        previous = Some((row, line));
-    }
-    if let Some((top, above)) = previous {
-        send(top, &above, &mut rows_done)?;
+        if sink.failure.is_some() {
+            return Vec::new(); // finish what runs, start nothing more
+        }
+        bands.next_stages()
+    };
+    run_stages(
+        tracer.irradiance_cache(),
+        UNIT_PIXELS,
+        WAVE_UNITS,
+        source,
+        |job: &Job| sampler.job(job),
+    );
+    bands.finish(&mut |row, line| sink.deliver(row, line));
+    if let Some(e) = sink.failure {
+        return Err(e);
     }
     let rays = sampler.rays.load(Ordering::Relaxed);
     progress(Progress {
-        rows_done,
+        rows_done: bands.rows_done,
         rows: yres,
         rays,
     });
     Ok(RenderStats { rays })
+}
+
+/// Where finished rows go: the caller's `emit`, and its first error.
+struct Sink<'a, E, W> {
+    out: Vec<[f32; 3]>,
+    emit: &'a mut W,
+    failure: Option<E>,
+}
+
+impl<E, W: FnMut(usize, &[[f32; 3]]) -> Result<(), E>> Sink<'_, E, W> {
+    fn deliver(&mut self, row: usize, line: &[Rgb]) {
+        if self.failure.is_some() {
+            return;
+        }
+        for (o, c) in self.out.iter_mut().zip(line) {
+            *o = [c.r as f32, c.g as f32, c.b as f32];
+        }
+        if let Err(e) = (self.emit)(row, &self.out) {
+            self.failure = Some(e);
+        }
+    }
+}
+
+/// The order of the parallel steps of the adaptive sampler, which the cache's fill (and
+/// so the picture, within noise) depends on; see [`Bands`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StageOrder {
+    /// Row by row: traced row `i`'s grid pixels, its gaps, then the columns between rows
+    /// `i - 1` and `i` (sessions 1-5).
+    RowByRow,
+    /// One row ahead: traced row `i`'s grid pixels, the columns between rows `i - 2` and
+    /// `i - 1`, row `i`'s gaps. Every step then depends on the results of the step two
+    /// before it, not the one just before, so threads never wait at a step's end.
+    Pipelined,
+}
+
+/// The order rpict uses.
+pub const STAGE_ORDER: StageOrder = StageOrder::Pipelined;
+
+/// One job of a parallel step: a grid pixel, a gap along a traced row, or a column
+/// between two traced rows (with the known values at its ends).
+#[derive(Clone, Copy, Debug)]
+enum Job {
+    Pixel { x: usize, row: usize },
+    Gap { row: usize, a: usize, b: usize, ends: [Rgb; 2] },
+    Column { x: usize, top: usize, gap: usize, ends: [Rgb; 2] },
+}
+
+/// A parallel step, by traced row index (`Columns(i)`: between traced rows `i - 1` and `i`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Step {
+    Grid(usize),
+    Gaps(usize),
+    Columns(usize),
+}
+
+/// The adaptive sampler's bookkeeping between parallel steps: which steps come in which
+/// order, which may start (their inputs known), the traced rows so far, and the rows
+/// handed out.
+struct Bands {
+    xres: usize,
+    /// Traced rows, top down.
+    rows: Vec<usize>,
+    grid_columns: Vec<usize>,
+    /// Every step in the definition's order, the next one to give, those given.
+    order: Vec<Step>,
+    next: usize,
+    given: VecDeque<Step>,
+    /// Per traced row: its line (grid pixels, then the gaps), and which steps are done.
+    lines: Vec<Option<Vec<Rgb>>>,
+    grid_done: Vec<bool>,
+    gaps_done: Vec<bool>,
+    /// The next traced row to hand out, and rows handed out.
+    emitted: usize,
+    rows_done: usize,
+}
+
+impl Bands {
+    fn new(xres: usize, yres: usize, step: usize, order: StageOrder) -> Bands {
+        let rows = grid(yres, step);
+        let n = rows.len();
+        let gaps = step > 1;
+        let mut steps = Vec::with_capacity(3 * n);
+        match order {
+            StageOrder::RowByRow => {
+                for i in 0..n {
+                    steps.push(Step::Grid(i));
+                    if gaps {
+                        steps.push(Step::Gaps(i));
+                    }
+                    if i > 0 {
+                        steps.push(Step::Columns(i));
+                    }
+                }
+            }
+            StageOrder::Pipelined => {
+                // G0 G1 P0 P1, then G(i) C(i-1) P(i) for each further row, then the last
+                // columns: each step two after the one it needs (the last excepted).
+                let first = n.min(2);
+                steps.extend((0..first).map(Step::Grid));
+                if gaps {
+                    steps.extend((0..first).map(Step::Gaps));
+                }
+                for i in 2..n {
+                    steps.push(Step::Grid(i));
+                    steps.push(Step::Columns(i - 1));
+                    if gaps {
+                        steps.push(Step::Gaps(i));
+                    }
+                }
+                if n >= 2 {
+                    steps.push(Step::Columns(n - 1));
+                }
+            }
+        }
+        Bands {
+            xres,
+            grid_columns: grid(xres, step),
+            order: steps,
+            next: 0,
+            given: VecDeque::new(),
+            lines: vec![None; n],
+            grid_done: vec![false; n],
+            gaps_done: vec![!gaps; n],
+            rows,
+            emitted: 0,
+            rows_done: 0,
+        }
+    }
+
+    fn line_done(&self, i: usize) -> bool {
+        self.grid_done[i] && self.gaps_done[i]
+    }
+
+    fn ready(&self, s: Step) -> bool {
+        match s {
+            Step::Grid(_) => true,
+            Step::Gaps(i) => self.grid_done[i],
+            Step::Columns(i) => self.line_done(i - 1) && self.line_done(i),
+        }
+    }
+
+    /// The steps that may be given now, in order (none past one that may not).
+    fn next_stages(&mut self) -> Vec<Vec<Job>> {
+        let mut stages = Vec::new();
+        while let Some(&s) = self.order.get(self.next) {
+            if !self.ready(s) {
+                break;
+            }
+            self.next += 1;
+            self.given.push_back(s);
+            stages.push(self.jobs(s));
+        }
+        stages
+    }
+
+    fn jobs(&self, s: Step) -> Vec<Job> {
+        match s {
+            Step::Grid(i) => {
+                let row = self.rows[i];
+                let xs = &self.grid_columns;
+                xs.iter().map(|&x| Job::Pixel { x, row }).collect()
+            }
+            Step::Gaps(i) => {
+                let row = self.rows[i];
+                let line = self.lines[i].as_deref().unwrap_or_default();
+                self.grid_columns
+                    .windows(2)
+                    .map(|w| Job::Gap {
+                        row,
+                        a: w[0],
+                        b: w[1],
+                        ends: [line[w[0]], line[w[1]]],
+                    })
+                    .collect()
+            }
+            Step::Columns(i) => {
+                let (top, bottom) = (self.rows[i - 1], self.rows[i]);
+                let gap = bottom - top;
+                if gap <= 1 {
+                    return Vec::new();
+                }
+                let above = self.lines[i - 1].as_deref().unwrap_or_default();
+                let below = self.lines[i].as_deref().unwrap_or_default();
+                (0..self.xres.min(above.len()).min(below.len()))
+                    .map(|x| Job::Column {
+                        x,
+                        top,
+                        gap,
+                        ends: [above[x], below[x]],
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    /// Takes the results of the oldest given step; hands out the rows it completes.
+    /// Returns whether it completed a band (a traced row and the rows below it).
+    fn commit(
+        &mut self,
+        results: Vec<(Vec<Rgb>, u64)>,
+        deliver: &mut impl FnMut(usize, &[Rgb]),
+    ) -> bool {
+        let Some(s) = self.given.pop_front() else {
+            return false;
+        };
+        match s {
+            Step::Grid(i) => {
+                let mut line = vec![Rgb::BLACK; self.xres];
+                for (&x, (v, _)) in self.grid_columns.iter().zip(&results) {
+                    line[x] = v.first().copied().unwrap_or(Rgb::BLACK);
+                }
+                self.lines[i] = Some(line);
+                self.grid_done[i] = true;
+                false
+            }
+            Step::Gaps(i) => {
+                if let Some(line) = self.lines[i].as_mut() {
+                    for (w, (seg, _)) in self.grid_columns.windows(2).zip(&results) {
+                        line[w[0]..=w[1]].copy_from_slice(seg);
+                    }
+                }
+                self.gaps_done[i] = true;
+                false
+            }
+            Step::Columns(i) => {
+                let top = self.rows[i - 1];
+                self.emit_traced(i - 1, deliver);
+                let gap = self.rows[i] - top;
+                let mut between = vec![Rgb::BLACK; self.xres];
+                for k in 1..gap {
+                    for (b, (col, _)) in between.iter_mut().zip(&results) {
+                        *b = col[k];
+                    }
+                    deliver(top + k, &between);
+                    self.rows_done += 1;
+                }
+                true
+            }
+        }
+    }
+
+    /// Hands out traced row `i` (and drops its line, no longer needed).
+    fn emit_traced(&mut self, i: usize, deliver: &mut impl FnMut(usize, &[Rgb])) {
+        if let Some(line) = self.lines[i].take() {
+            deliver(self.rows[i], &line);
+            self.rows_done += 1;
+        }
+        self.emitted = i + 1;
+    }
+
+    /// Hands out the last traced row once everything is done.
+    fn finish(&mut self, deliver: &mut impl FnMut(usize, &[Rgb])) {
+        if let Some(last) = self.rows.len().checked_sub(1) {
+            if self.emitted == last && self.next == self.order.len() && self.given.is_empty() {
+                self.emit_traced(last, deliver);
+            }
+        }
+    }
 }
 
 /// Grid positions 0, step, 2 step, ... and always the last index `n - 1`.
@@ -237,36 +482,28 @@ impl Sampler<'_> {
         value
     }
 
-    /// One traced row: the grid columns traced, the gaps filled.
-    fn row(&self, row: usize, step: usize) -> Vec<Rgb> {
-        let xres = self.opts.xres;
-        let cache = self.tracer.irradiance_cache();
-        let columns = grid(xres, step);
-        let samples: Vec<(Rgb, u64)> = run_units(cache, &columns, UNIT_PIXELS, WAVE_UNITS, |&x| {
-            let mut rays = 0;
-            (self.pixel(x, row, &mut rays), rays)
-        });
-        self.count(samples.iter().map(|s| s.1));
-        let mut line = vec![Rgb::BLACK; xres];
-        for (&x, &(c, _)) in columns.iter().zip(&samples) {
-            line[x] = c;
-        }
-        if step == 1 {
-            return line;
-        }
-        let gaps: Vec<(usize, usize)> = columns.windows(2).map(|w| (w[0], w[1])).collect();
-        let filled: Vec<(Vec<Rgb>, u64)> =
-            run_units(cache, &gaps, UNIT_PIXELS, WAVE_UNITS, |&(a, b)| {
-                let mut seg = line[a..=b].to_vec();
-                let mut rays = 0;
+    /// One job of a parallel step: its pixels (the grid pixel; the gap or column with its
+    /// ends) and the rays it traced.
+    fn job(&self, job: &Job) -> (Vec<Rgb>, u64) {
+        let mut rays = 0;
+        let values = match *job {
+            Job::Pixel { x, row } => vec![self.pixel(x, row, &mut rays)],
+            Job::Gap { row, a, b, ends } => {
+                let mut seg = vec![Rgb::BLACK; b - a + 1];
+                seg[0] = ends[0];
+                seg[b - a] = ends[1];
                 self.fill(&mut seg, 0, b - a, |i| (a + i, row), &mut rays);
-                (seg, rays)
-            });
-        self.count(filled.iter().map(|f| f.1));
-        for (w, (seg, _)) in columns.windows(2).zip(filled) {
-            line[w[0]..=w[1]].copy_from_slice(&seg);
-        }
-        line
+                seg
+            }
+            Job::Column { x, top, gap, ends } => {
+                let mut col = vec![Rgb::BLACK; gap + 1];
+                col[0] = ends[0];
+                col[gap] = ends[1];
+                self.fill(&mut col, 0, gap, |i| (x, top + i), &mut rays);
+                col
+            }
+        };
+        (values, rays)
     }
 
     /// Fills `seg[lo+1..hi]` from the known ends `seg[lo]`, `seg[hi]`: interpolated, or,

@@ -32,6 +32,7 @@ pub(crate) use gradient::{estimate, Hemisphere};
 pub use hessian::{principal_radii, HessianRadii, SampleMesh};
 pub use record::{Query, Record};
 pub use wave::{run_units, wave_stats, WaveStats};
+pub use wave::run_stages;
 
 use crate::material::{Rgb, FTINY};
 use glam::DVec3;

@@ -49,7 +49,7 @@ use rayon::prelude::*;
 use std::cell::RefCell;
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 /// How many waves past the oldest unmerged one a unit may start. More lets a thread run
 /// further ahead of a slow unit, but a unit that starts earlier misses more records and
@@ -209,46 +209,63 @@ where
     let Some(cache) = cache else {
         return items.par_iter().map(&f).collect();
     };
-    let plan = Plan::new(items.len(), unit, units_per_wave, LOOKAHEAD_WAVES);
+    let plan = Plan::new(unit, units_per_wave, LOOKAHEAD_WAVES);
     schedule(cache, items, plan, Order::InOrder, &f).0
 }
 
-/// How the items divide, and how far units may run ahead.
+/// Runs a pipeline of *stages* in parallel: each stage a list of items mapped by `f`, cut
+/// into units and waves as [`run_units`] does (waves never span two stages), the stages
+/// one after another in the order `source` gives them. The cache sees exactly what it
+/// would see if each stage were one `run_units` call after the one before: a wave sees the
+/// records of every wave of the earlier stages. What the pipeline adds is that threads
+/// need not wait at the end of a stage: the units of the next stages already given start
+/// (speculatively, as within a stage) while the last units of a stage finish.
+///
+/// `source` runs on the calling thread only (it may read input and write output that are
+/// not `Send`): first with `None`, then once with the results of each stage, in stage
+/// order, as soon as that stage is committed. It returns the stages to append (possibly
+/// none); a stage whose items depend on an earlier stage's results can only be given once
+/// that stage's results have come back, so a driver keeps threads busy by giving stages
+/// that do not depend on the stage just before. The pipeline ends when every stage given
+/// has been handed back and the last call gave nothing.
+///
+/// Without a cache the units run in the same way, all exact (nothing to validate).
+pub fn run_stages<I, T, F, S>(
+    cache: Option<&IrradianceCache>,
+    unit: usize,
+    units_per_wave: usize,
+    source: S,
+    f: F,
+) where
+    I: Send + Sync,
+    T: Send,
+    F: Fn(&I) -> T + Sync + Send,
+    S: FnMut(Option<Vec<T>>) -> Vec<Vec<I>>,
+{
+    let lookahead = if cache.is_some() {
+        LOOKAHEAD_WAVES
+    } else {
+        usize::MAX / 4
+    };
+    let plan = Plan::new(unit, units_per_wave, lookahead);
+    pipeline(cache, plan, Order::InOrder, source, &f);
+}
+
+/// How items divide into units and waves, and how far units may run ahead.
 #[derive(Clone, Copy, Debug)]
 struct Plan {
-    items: usize,
     unit: usize,
     per_wave: usize,
-    units: usize,
     lookahead: usize,
 }
 
 impl Plan {
-    fn new(items: usize, unit: usize, per_wave: usize, lookahead: usize) -> Plan {
-        let unit = unit.max(1);
+    fn new(unit: usize, per_wave: usize, lookahead: usize) -> Plan {
         Plan {
-            items,
-            unit,
+            unit: unit.max(1),
             per_wave: per_wave.max(1),
-            units: items.div_ceil(unit),
             lookahead,
         }
-    }
-
-    fn wave(&self, unit: usize) -> usize {
-        unit / self.per_wave
-    }
-
-    fn waves(&self) -> usize {
-        self.units.div_ceil(self.per_wave)
-    }
-
-    fn wave_units(&self, wave: usize) -> std::ops::Range<usize> {
-        wave * self.per_wave..((wave + 1) * self.per_wave).min(self.units)
-    }
-
-    fn unit_items(&self, unit: usize) -> std::ops::Range<usize> {
-        unit * self.unit..((unit + 1) * self.unit).min(self.items)
     }
 }
 
@@ -264,38 +281,107 @@ enum Order {
 /// A finished, uncommitted unit.
 struct Finished<T> {
     results: Vec<T>,
-    scope: UnitScope,
+    /// `None` without a cache.
+    scope: Option<UnitScope>,
     /// Exact: not speculative, or validated.
     exact: bool,
 }
 
+/// A stage given and not yet handed back: its items, where its units and waves lie in the
+/// pipeline's numbering, and its units' state.
+struct Stage<I, T> {
+    items: Arc<Vec<I>>,
+    first_unit: usize,
+    units: usize,
+    first_wave: usize,
+    waves: usize,
+    finished: Vec<Option<Finished<T>>>,
+    /// Committed results, by unit.
+    results: Vec<Option<Vec<T>>>,
+}
+
+impl<I, T> Stage<I, T> {
+    fn has_unit(&self, u: usize) -> bool {
+        (self.first_unit..self.first_unit + self.units).contains(&u)
+    }
+
+    fn has_wave(&self, w: usize) -> bool {
+        (self.first_wave..self.first_wave + self.waves).contains(&w)
+    }
+}
+
 /// The scheduler's state, behind one mutex (held only between units).
-struct State<T> {
-    /// Waves merged into the global cache.
+struct State<I, T> {
+    /// Waves merged into the global cache (counted over all stages).
     committed: usize,
-    /// Units never started: `next..`, except those in `skipped` (`FurthestFirst` only).
+    /// Units never started: `next..units`, except those in `skipped` (`FurthestFirst`).
     next: usize,
     skipped: Vec<usize>,
     /// Units of wave `committed` whose speculation failed.
     retry: VecDeque<usize>,
-    finished: Vec<Option<Finished<T>>>,
-    /// Committed results, by unit.
-    results: Vec<Option<Vec<T>>>,
-    /// Workers spawned and not yet returned.
+    /// Units and waves of all stages given so far.
+    units: usize,
+    waves: usize,
+    stages: VecDeque<Stage<I, T>>,
+    /// Threads running units: spawned workers not yet returned, and the caller.
     workers: usize,
     stats: WaveStats,
 }
 
+impl<I, T> State<I, T> {
+    fn stage_of_unit(&self, u: usize) -> Option<&Stage<I, T>> {
+        self.stages.iter().find(|s| s.has_unit(u))
+    }
+
+    fn stage_of_unit_mut(&mut self, u: usize) -> Option<&mut Stage<I, T>> {
+        self.stages.iter_mut().find(|s| s.has_unit(u))
+    }
+
+    fn wave(&self, plan: &Plan, u: usize) -> Option<usize> {
+        self.stage_of_unit(u)
+            .map(|s| s.first_wave + (u - s.first_unit) / plan.per_wave)
+    }
+
+    fn append(&mut self, plan: &Plan, items: Vec<I>) {
+        let units = items.len().div_ceil(plan.unit);
+        let waves = units.div_ceil(plan.per_wave);
+        self.stages.push_back(Stage {
+            items: Arc::new(items),
+            first_unit: self.units,
+            units,
+            first_wave: self.waves,
+            waves,
+            finished: (0..units).map(|_| None).collect(),
+            results: (0..units).map(|_| None).collect(),
+        });
+        self.units += units;
+        self.waves += waves;
+    }
+
+    /// The oldest stage's results, once all its waves are merged.
+    fn take_committed_stage(&mut self) -> Option<Vec<T>> {
+        let s = self.stages.front()?;
+        if self.committed < s.first_wave + s.waves {
+            return None;
+        }
+        let s = self.stages.pop_front()?;
+        Some(s.results.into_iter().flatten().flatten().collect())
+    }
+}
+
 struct Shared<'a, I, F, T> {
-    cache: &'a IrradianceCache,
-    items: &'a [I],
+    cache: Option<&'a IrradianceCache>,
     plan: Plan,
     order: Order,
     threads: usize,
     f: &'a F,
-    state: Mutex<State<T>>,
+    state: Mutex<State<I, T>>,
+    /// Signalled whenever a unit finishes (the caller waits on it when it has nothing to
+    /// run and nothing to hand back).
+    changed: Condvar,
 }
 
+/// The single-stage pipeline: [`run_units`] with a cache, any plan and order.
 fn schedule<I, T, F>(
     cache: &IrradianceCache,
     items: &[I],
@@ -308,10 +394,38 @@ where
     T: Send,
     F: Fn(&I) -> T + Sync + Send,
 {
+    let mut out = Vec::new();
+    let mut given = false;
+    let source = |done: Option<Vec<T>>| {
+        if let Some(r) = done {
+            out = r;
+        }
+        if std::mem::replace(&mut given, true) {
+            Vec::new()
+        } else {
+            vec![items.iter().collect::<Vec<&I>>()]
+        }
+    };
+    let stats = pipeline(Some(cache), plan, order, source, &|i: &&I| f(i));
+    (out, stats)
+}
+
+fn pipeline<I, T, F, S>(
+    cache: Option<&IrradianceCache>,
+    plan: Plan,
+    order: Order,
+    mut source: S,
+    f: &F,
+) -> WaveStats
+where
+    I: Send + Sync,
+    T: Send,
+    F: Fn(&I) -> T + Sync + Send,
+    S: FnMut(Option<Vec<T>>) -> Vec<Vec<I>>,
+{
     let threads = rayon::current_num_threads().max(1);
     let shared = Shared {
         cache,
-        items,
         plan,
         order,
         threads,
@@ -321,54 +435,89 @@ where
             next: 0,
             skipped: Vec::new(),
             retry: VecDeque::new(),
-            finished: (0..plan.units).map(|_| None).collect(),
-            results: (0..plan.units).map(|_| None).collect(),
-            workers: 0,
+            units: 0,
+            waves: 0,
+            stages: VecDeque::new(),
+            workers: 1,
             stats: WaveStats::default(),
         }),
+        changed: Condvar::new(),
     };
-    rayon::scope(|s| {
-        let mut st = shared.lock();
-        shared.spawn_workers(&mut st, s);
-    });
+    // In place: `source` stays on this thread (it need not be `Send`).
+    rayon::in_place_scope(|s| shared.drive(&mut source, s));
     let st = shared.state.into_inner().unwrap_or_else(|e| e.into_inner());
     UNITS_RUN.fetch_add(st.stats.units, Ordering::Relaxed);
     SPECULATIVE.fetch_add(st.stats.speculative, Ordering::Relaxed);
     RERUNS.fetch_add(st.stats.reruns, Ordering::Relaxed);
-    // Every unit is committed once the scope ends (a panic in `f` re-panics above).
-    let results = st.results.into_iter().flatten().flatten().collect();
-    (results, st.stats)
+    st.stats
 }
 
 impl<'a, I, F, T> Shared<'a, I, F, T>
 where
-    I: Sync,
+    I: Send + Sync,
     T: Send,
     F: Fn(&I) -> T + Sync + Send,
 {
-    fn lock(&self) -> MutexGuard<'_, State<T>> {
+    fn lock(&self) -> MutexGuard<'_, State<I, T>> {
         self.state.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     fn lookahead(&self) -> usize {
-        if self.cache.speculation_off.load(Ordering::Relaxed) {
-            0
-        } else {
-            self.plan.lookahead
+        match self.cache {
+            Some(c) if c.speculation_off.load(Ordering::Relaxed) => 0,
+            _ => self.plan.lookahead,
+        }
+    }
+
+    /// The caller's loop: hands committed stages back to `source` and appends what it
+    /// gives, runs units itself in between, and waits only when there is neither.
+    fn drive<'s, S>(&'s self, source: &mut S, s: &rayon::Scope<'s>)
+    where
+        'a: 's,
+        S: FnMut(Option<Vec<T>>) -> Vec<Vec<I>>,
+    {
+        let mut feed = Some(None);
+        loop {
+            if let Some(done) = feed.take() {
+                let stages = source(done);
+                let mut st = self.lock();
+                for items in stages {
+                    st.append(&self.plan, items);
+                }
+                // An empty stage, or one whose waves all ran ahead, may be complete now.
+                self.advance(&mut st);
+                self.spawn_workers(&mut st, s);
+            }
+            let mut st = self.lock();
+            if let Some(results) = st.take_committed_stage() {
+                feed = Some(Some(results));
+                continue;
+            }
+            if st.stages.is_empty() {
+                return; // everything handed back, and the last call gave nothing
+            }
+            if let Some(picked) = self.pick(&mut st) {
+                drop(st);
+                let mut st = self.run(picked);
+                self.spawn_workers(&mut st, s);
+                continue;
+            }
+            drop(self.changed.wait(st).unwrap_or_else(|e| e.into_inner()));
         }
     }
 
     /// The next unit to run and whether it is speculative, if any may start now.
-    fn pick(&self, st: &mut State<T>) -> Option<(usize, bool)> {
+    fn pick(&self, st: &mut State<I, T>) -> Option<(usize, bool)> {
         if let Some(u) = st.retry.pop_front() {
             return Some((u, false));
         }
-        let limit = st.committed + self.lookahead();
-        let startable = |u: usize| u < self.plan.units && self.plan.wave(u) <= limit;
+        let limit = st.committed.saturating_add(self.lookahead());
+        let startable =
+            |st: &State<I, T>, u: usize| st.wave(&self.plan, u).is_some_and(|w| w <= limit);
         let u = match self.order {
             Order::InOrder => {
                 let u = st.next;
-                if !startable(u) {
+                if !startable(st, u) {
                     return None;
                 }
                 st.next += 1;
@@ -378,9 +527,9 @@ where
             Order::FurthestFirst => {
                 // Skipped units lie before `next`: the furthest startable unit is the last
                 // one the window allows past `next`, else the last skipped.
-                if startable(st.next) {
+                if startable(st, st.next) {
                     let mut u = st.next;
-                    while startable(u + 1) {
+                    while startable(st, u + 1) {
                         u += 1;
                     }
                     st.skipped.extend(st.next..u);
@@ -391,17 +540,18 @@ where
                 }
             }
         };
-        Some((u, self.plan.wave(u) > st.committed))
+        let wave = st.wave(&self.plan, u)?;
+        Some((u, self.cache.is_some() && wave > st.committed))
     }
 
-    fn has_work(&self, st: &State<T>) -> bool {
-        let limit = st.committed + self.lookahead();
+    fn has_work(&self, st: &State<I, T>) -> bool {
+        let limit = st.committed.saturating_add(self.lookahead());
         !st.retry.is_empty()
             || !st.skipped.is_empty()
-            || (st.next < self.plan.units && self.plan.wave(st.next) <= limit)
+            || st.wave(&self.plan, st.next).is_some_and(|w| w <= limit)
     }
 
-    fn spawn_workers<'s>(&'s self, st: &mut State<T>, s: &rayon::Scope<'s>)
+    fn spawn_workers<'s>(&'s self, st: &mut State<I, T>, s: &rayon::Scope<'s>)
     where
         'a: 's,
     {
@@ -411,25 +561,49 @@ where
         }
     }
 
-    /// A worker: runs units until none may start.
+    /// Runs unit `u`, records it as finished and merges what it completes; returns with
+    /// the lock held.
+    fn run(&self, (u, speculative): (usize, bool)) -> MutexGuard<'_, State<I, T>> {
+        let (items, range) = {
+            let st = self.lock();
+            // Picked units belong to a stage still held (stages leave only once merged).
+            let Some(stage) = st.stage_of_unit(u) else {
+                return st;
+            };
+            let local = u - stage.first_unit;
+            let end = ((local + 1) * self.plan.unit).min(stage.items.len());
+            (stage.items.clone(), local * self.plan.unit..end)
+        };
+        let map = || items[range].iter().map(self.f).collect::<Vec<T>>();
+        let (results, scope) = match self.cache {
+            Some(cache) => {
+                let (r, scope) = in_unit(cache, speculative, map);
+                (r, Some(scope))
+            }
+            None => (map(), None),
+        };
+        let mut st = self.lock();
+        if let Some(stage) = st.stage_of_unit_mut(u) {
+            stage.finished[u - stage.first_unit] = Some(Finished {
+                results,
+                scope,
+                exact: !speculative,
+            });
+        }
+        self.advance(&mut st);
+        self.changed.notify_all();
+        st
+    }
+
+    /// A spawned worker: runs units until none may start.
     fn work<'s>(&'s self, s: &rayon::Scope<'s>)
     where
         'a: 's,
     {
         let mut st = self.lock();
-        while let Some((u, speculative)) = self.pick(&mut st) {
+        while let Some(picked) = self.pick(&mut st) {
             drop(st);
-            let items = &self.items[self.plan.unit_items(u)];
-            let (results, scope) = in_unit(self.cache, speculative, || {
-                items.iter().map(self.f).collect::<Vec<T>>()
-            });
-            st = self.lock();
-            st.finished[u] = Some(Finished {
-                results,
-                scope,
-                exact: !speculative,
-            });
-            self.advance(&mut st);
+            st = self.run(picked);
             self.spawn_workers(&mut st, s);
         }
         st.workers -= 1;
@@ -438,48 +612,69 @@ where
     /// Validates the finished units of the oldest unmerged wave (every record they could
     /// not see is merged by then), queueing failures for rerun at once, and merges the
     /// wave when all its units are exact; then the next wave, and so on.
-    fn advance(&self, st: &mut State<T>) {
-        while st.committed < self.plan.waves() {
-            let units = self.plan.wave_units(st.committed);
-            {
-                let global = self.cache.read();
+    fn advance(&self, st: &mut State<I, T>) {
+        let per_wave = self.plan.per_wave;
+        while st.committed < st.waves {
+            let wave = st.committed;
+            let Some(si) = st.stages.iter().position(|s| s.has_wave(wave)) else {
+                return;
+            };
+            let stage = &mut st.stages[si];
+            let local = wave - stage.first_wave;
+            let units = local * per_wave..((local + 1) * per_wave).min(stage.units);
+            let mut failed = Vec::new();
+            if let Some(cache) = self.cache {
+                let global = cache.read();
                 for u in units.clone() {
-                    let Some(done) = st.finished[u].as_mut().filter(|f| !f.exact) else {
+                    let Some(done) = stage.finished[u].as_mut().filter(|f| !f.exact) else {
                         continue;
                     };
-                    if done.scope.is_exact(global.records()) {
+                    let Some(scope) = &done.scope else {
+                        done.exact = true;
+                        continue;
+                    };
+                    if scope.is_exact(global.records()) {
                         done.exact = true;
                         continue;
                     }
-                    if done.scope.full_read {
-                        self.cache.speculation_off.store(true, Ordering::Relaxed);
+                    if scope.full_read {
+                        cache.speculation_off.store(true, Ordering::Relaxed);
                     }
-                    st.finished[u] = None;
-                    st.stats.reruns += 1;
-                    st.retry.push_back(u);
+                    stage.finished[u] = None;
+                    failed.push(stage.first_unit + u);
                 }
             }
-            if units.clone().any(|u| st.finished[u].is_none()) {
+            let incomplete = units.clone().any(|u| stage.finished[u].is_none());
+            let mut stores = Vec::with_capacity(units.len());
+            let (mut created, mut interpolated, mut speculative) = (0, 0, 0);
+            if !incomplete {
+                for u in units.clone() {
+                    let Some(done) = stage.finished[u].take() else {
+                        continue;
+                    };
+                    if let Some(scope) = done.scope {
+                        speculative += scope.log.is_some() as u64;
+                        created += scope.created;
+                        interpolated += scope.interpolated;
+                        stores.push(scope.store);
+                    }
+                    stage.results[u] = Some(done.results);
+                }
+            }
+            st.stats.reruns += failed.len() as u64;
+            st.retry.extend(failed);
+            if incomplete {
                 return;
             }
-            let mut stores = Vec::with_capacity(units.len());
-            let (mut created, mut interpolated) = (0, 0);
-            for u in units {
-                let Some(done) = st.finished[u].take() else {
-                    continue;
-                };
-                st.stats.speculative += done.scope.log.is_some() as u64;
-                st.stats.units += 1;
-                created += done.scope.created;
-                interpolated += done.scope.interpolated;
-                stores.push(done.scope.store);
-                st.results[u] = Some(done.results);
+            st.stats.units += units.len() as u64;
+            st.stats.speculative += speculative;
+            if let Some(cache) = self.cache {
+                cache.merge(stores);
+                cache.created.fetch_add(created, Ordering::Relaxed);
+                cache
+                    .interpolated
+                    .fetch_add(interpolated, Ordering::Relaxed);
             }
-            self.cache.merge(stores);
-            self.cache.created.fetch_add(created, Ordering::Relaxed);
-            self.cache
-                .interpolated
-                .fetch_add(interpolated, Ordering::Relaxed);
             st.committed += 1;
         }
     }
@@ -501,7 +696,7 @@ where
     T: Send,
     F: Fn(&I) -> T + Sync + Send,
 {
-    let plan = Plan::new(items.len(), unit, units_per_wave, lookahead);
+    let plan = Plan::new(unit, units_per_wave, lookahead);
     schedule(cache, items, plan, Order::FurthestFirst, &f)
 }
 
@@ -676,7 +871,7 @@ mod tests {
                 let (out, stats) = schedule(
                     &c,
                     &items,
-                    Plan::new(items.len(), 4, 8, 0),
+                    Plan::new(4, 8, 0),
                     Order::InOrder,
                     &|&i: &usize| work(&c, i, false),
                 );
@@ -713,7 +908,7 @@ mod tests {
             schedule(
                 &c,
                 &items,
-                Plan::new(items.len(), 4, 8, LOOKAHEAD_WAVES),
+                Plan::new(4, 8, LOOKAHEAD_WAVES),
                 Order::InOrder,
                 &|&i: &usize| work(&c, i, false),
             )
