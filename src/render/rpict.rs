@@ -119,8 +119,7 @@ pub fn render<E>(
         return Ok(RenderStats::default());
     }
     let step = opts.sample_spacing.max(1);
-    let order = if std::env::var_os("RP_ROWBYROW").is_some() { StageOrder::RowByRow } else { STAGE_ORDER }; // TEMP
-    let mut bands = Bands::new(xres, yres, step, order);
+    let mut bands = Bands::new(xres, yres, step, STAGE_ORDER);
     let mut sink = Sink {
         out: vec![[0f32; 3]; xres],
         emit: &mut emit,

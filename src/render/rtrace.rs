@@ -12,13 +12,14 @@
 //! program feeding rays one at a time with `-x 1` (or zero directions) gets each answer
 //! before it sends the next.
 
-use super::irrcache::run_units;
+use super::irrcache::run_stages;
 use super::tracer::{HitSummary, MirrorSplit, RayResult, RayTracer, TraceRequest};
 use crate::geom::Ray;
 use crate::material::Rgb;
 use crate::picture::cfmt::format_e;
 use crate::picture::to_rgbe;
 use glam::DVec3;
+use std::collections::VecDeque;
 use std::io::{self, BufRead, Write};
 
 /// RADIANCE's "infinite" distance, printed for rays that leave the scene (`FHUGE`).
@@ -473,6 +474,11 @@ enum Pending {
 
 /// Runs rtrace: reads every ray from `input`, writes results to `output` (after whatever
 /// header the caller wrote). Uses the current rayon pool.
+///
+/// The input is read in chunks of at most `opts.chunk` records, each traced as one stage of
+/// [`run_stages`] (waves of units within it, so with an irradiance cache the results do not
+/// depend on the thread count); the next chunk is read while one is traced, except after a
+/// flush point, whose answers must be out before more input is read.
 pub fn run(
     tracer: &dyn RayTracer,
     opts: &RtraceOptions,
@@ -487,100 +493,148 @@ pub fn run(
         writeln!(output, "-Y {y} +X {x}").map_err(RtraceError::Write)?;
         output.flush().map_err(RtraceError::Write)?;
     }
+    let mut chunks = Chunks::new(RayReader::new(input, opts.input), opts);
+    let mut failure = None;
+    // Chunks read and not yet written, and whether each ends at a flush point.
+    let mut in_flight: VecDeque<bool> = VecDeque::new();
+    let source = |done: Option<Vec<(Vec<u8>, u64)>>| {
+        if let Some(records) = done {
+            let flush = in_flight.pop_front().unwrap_or(false);
+            let written = records.iter().try_for_each(|(r, n)| {
+                chunks.stats.rays += n;
+                output.write_all(r)
+            });
+            let flushed = written.and_then(|()| if flush { output.flush() } else { Ok(()) });
+            if let Err(e) = flushed {
+                failure.get_or_insert(RtraceError::Write(e));
+            }
+        }
+        let mut stages = Vec::new();
+        // Two chunks in flight keep the threads busy across a chunk's end.
+        while failure.is_none() && in_flight.len() < 2 && !in_flight.back().is_some_and(|&f| f) {
+            match chunks.next_chunk() {
+                Ok(Some((pending, flush))) => {
+                    in_flight.push_back(flush);
+                    stages.push(pending);
+                }
+                Ok(None) => break,
+                Err(e) => failure = Some(e),
+            }
+        }
+        stages
+    };
+    run_stages(
+        tracer.irradiance_cache(),
+        UNIT_RAYS,
+        WAVE_UNITS,
+        source,
+        |p: &Pending| {
+            // Each record keeps its own ray count, so only committed work is counted.
+            let (record, rays) = super::counter::count_rays(|| compute(tracer, opts, p));
+            let rays = match p {
+                Pending::Ray { .. } => rays.max(1),
+                Pending::Empty => 0,
+            };
+            let mut buf = Vec::with_capacity(64);
+            format_record(&record, opts, &mut buf);
+            (buf, rays)
+        },
+    );
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    output.flush().map_err(RtraceError::Write)?;
+    if chunks.remaining > 0 {
+        return Err(RtraceError::UnexpectedEof {
+            missing: chunks.remaining,
+            expected: chunks.expected,
+        });
+    }
+    Ok(chunks.stats)
+}
+
+/// The input cut into chunks: at most `opts.chunk` records, and a chunk ends at each flush
+/// point (after which its output is flushed) and at the last record expected.
+struct Chunks<'a, R: BufRead> {
+    reader: RayReader<R>,
+    opts: &'a RtraceOptions,
+    stats: RtraceStats,
     // RADIANCE 6.1's flush bookkeeping (rtrace.c): `expected` records in all (0:
     // unlimited); a countdown of traced rays to the next flush, every `-x` rays (`-x 1`:
     // every ray), none while it is below zero (`-x 0`, or `-x` > 1 with `-y`); and a zero
     // direction flushes whatever was written since the last flush, then restarts the
     // countdown.
-    let expected = if x > 1 { x * y } else { y };
-    let restart = if y > 0 && x > 1 { 0 } else { x as i64 };
-    let mut next_flush = restart;
-    let mut unflushed = false;
-    let mut remaining = expected;
-
-    let mut reader = RayReader::new(input, opts.input);
-    let mut stats = RtraceStats::default();
-    let mut pending: Vec<Pending> = Vec::with_capacity(opts.chunk.max(1));
-    let chunk = opts.chunk.max(1);
-    while let Some(ray) = reader.next_ray()? {
-        let mut flush_now = false;
-        if ray.direction.length_squared() == 0.0 {
-            pending.push(Pending::Empty);
-            if unflushed {
-                flush_now = true;
-                next_flush = restart;
-                unflushed = false;
-            }
-        } else {
-            pending.push(Pending::Ray {
-                ray,
-                index: stats.traced,
-            });
-            stats.traced += 1;
-            next_flush -= 1;
-            if next_flush == 0 {
-                flush_now = true;
-                next_flush = x as i64;
-            } else {
-                unflushed = true;
-            }
-        }
-        flush_now |= opts.flush_each;
-        stats.records += 1;
-        let done = remaining > 0 && {
-            remaining -= 1;
-            remaining == 0
-        };
-        if flush_now || done || pending.len() >= chunk {
-            stats.rays += write_chunk(tracer, opts, &pending, &mut output)?;
-            pending.clear();
-        }
-        if flush_now {
-            output.flush().map_err(RtraceError::Write)?;
-        }
-        if done {
-            break;
-        }
-    }
-    stats.rays += write_chunk(tracer, opts, &pending, &mut output)?;
-    output.flush().map_err(RtraceError::Write)?;
-    if remaining > 0 {
-        return Err(RtraceError::UnexpectedEof {
-            missing: remaining,
-            expected,
-        });
-    }
-    Ok(stats)
+    expected: u64,
+    remaining: u64,
+    restart: i64,
+    next_flush: i64,
+    unflushed: bool,
+    ended: bool,
 }
 
-/// Traces and formats a chunk in parallel, then writes it in order; returns the rays
-/// traced for it.
-fn write_chunk(
-    tracer: &dyn RayTracer,
-    opts: &RtraceOptions,
-    pending: &[Pending],
-    output: &mut impl Write,
-) -> Result<u64, RtraceError> {
-    // With an irradiance cache: waves of units of rays, so the cache fills the same way
-    // on any thread count (see `irrcache::run_units`).
-    let cache = tracer.irradiance_cache();
-    let records: Vec<(Vec<u8>, u64)> = run_units(cache, pending, UNIT_RAYS, WAVE_UNITS, |p| {
-        // Each record keeps its own ray count, so only committed work is counted.
-        let (record, rays) = super::counter::count_rays(|| compute(tracer, opts, p));
-        let rays = match p {
-            Pending::Ray { .. } => rays.max(1),
-            Pending::Empty => 0,
-        };
-        let mut buf = Vec::with_capacity(64);
-        format_record(&record, opts, &mut buf);
-        (buf, rays)
-    });
-    let mut rays = 0;
-    for (r, n) in &records {
-        output.write_all(r).map_err(RtraceError::Write)?;
-        rays += n;
+impl<'a, R: BufRead> Chunks<'a, R> {
+    fn new(reader: RayReader<R>, opts: &'a RtraceOptions) -> Self {
+        let (x, y) = (opts.xres, opts.yres);
+        let expected = if x > 1 { x * y } else { y };
+        let restart = if y > 0 && x > 1 { 0 } else { x as i64 };
+        Chunks {
+            reader,
+            opts,
+            stats: RtraceStats::default(),
+            expected,
+            remaining: expected,
+            restart,
+            next_flush: restart,
+            unflushed: false,
+            ended: false,
+        }
     }
-    Ok(rays)
+
+    /// The next chunk and whether the output is flushed after it; `None` at the end.
+    fn next_chunk(&mut self) -> Result<Option<(Vec<Pending>, bool)>, RtraceError> {
+        if self.ended {
+            return Ok(None);
+        }
+        let chunk = self.opts.chunk.max(1);
+        let mut pending = Vec::with_capacity(chunk.min(DEFAULT_CHUNK));
+        let x = self.opts.xres;
+        while let Some(ray) = self.reader.next_ray()? {
+            let mut flush_now = false;
+            if ray.direction.length_squared() == 0.0 {
+                pending.push(Pending::Empty);
+                if self.unflushed {
+                    flush_now = true;
+                    self.next_flush = self.restart;
+                    self.unflushed = false;
+                }
+            } else {
+                pending.push(Pending::Ray {
+                    ray,
+                    index: self.stats.traced,
+                });
+                self.stats.traced += 1;
+                self.next_flush -= 1;
+                if self.next_flush == 0 {
+                    flush_now = true;
+                    self.next_flush = x as i64;
+                } else {
+                    self.unflushed = true;
+                }
+            }
+            flush_now |= self.opts.flush_each;
+            self.stats.records += 1;
+            let done = self.remaining > 0 && {
+                self.remaining -= 1;
+                self.remaining == 0
+            };
+            self.ended = done;
+            if flush_now || done || pending.len() >= chunk {
+                return Ok(Some((pending, flush_now)));
+            }
+        }
+        self.ended = true;
+        Ok((!pending.is_empty()).then_some((pending, false)))
+    }
 }
 
 /// A computed record: the ray as RADIANCE reports it and its result.
