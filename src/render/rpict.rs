@@ -105,6 +105,18 @@ pub fn render<E>(
     tracer: &dyn RayTracer,
     camera: &Camera,
     opts: &PictureOptions,
+    emit: impl FnMut(usize, &[[f32; 3]]) -> Result<(), E>,
+    progress: impl FnMut(Progress),
+) -> Result<RenderStats, E> {
+    render_in_order(tracer, camera, opts, STAGE_ORDER, emit, progress)
+}
+
+/// [`render`] with the parallel steps in `order`.
+fn render_in_order<E>(
+    tracer: &dyn RayTracer,
+    camera: &Camera,
+    opts: &PictureOptions,
+    order: StageOrder,
     mut emit: impl FnMut(usize, &[[f32; 3]]) -> Result<(), E>,
     mut progress: impl FnMut(Progress),
 ) -> Result<RenderStats, E> {
@@ -119,7 +131,7 @@ pub fn render<E>(
         return Ok(RenderStats::default());
     }
     let step = opts.sample_spacing.max(1);
-    let mut bands = Bands::new(xres, yres, step, STAGE_ORDER);
+    let mut bands = Bands::new(xres, yres, step, order);
     let mut sink = Sink {
         out: vec![[0f32; 3]; xres],
         emit: &mut emit,
@@ -202,9 +214,22 @@ pub const STAGE_ORDER: StageOrder = StageOrder::Pipelined;
 /// between two traced rows (with the known values at its ends).
 #[derive(Clone, Copy, Debug)]
 enum Job {
-    Pixel { x: usize, row: usize },
-    Gap { row: usize, a: usize, b: usize, ends: [Rgb; 2] },
-    Column { x: usize, top: usize, gap: usize, ends: [Rgb; 2] },
+    Pixel {
+        x: usize,
+        row: usize,
+    },
+    Gap {
+        row: usize,
+        a: usize,
+        b: usize,
+        ends: [Rgb; 2],
+    },
+    Column {
+        x: usize,
+        top: usize,
+        gap: usize,
+        ends: [Rgb; 2],
+    },
 }
 
 /// A parallel step, by traced row index (`Columns(i)`: between traced rows `i - 1` and `i`).
@@ -544,6 +569,15 @@ mod tests {
     use crate::view::View;
 
     fn picture(opts: &PictureOptions, threads: usize, noise: f64) -> (Vec<[f32; 3]>, RenderStats) {
+        picture_in_order(opts, threads, noise, STAGE_ORDER)
+    }
+
+    fn picture_in_order(
+        opts: &PictureOptions,
+        threads: usize,
+        noise: f64,
+        order: StageOrder,
+    ) -> (Vec<[f32; 3]>, RenderStats) {
         let camera = View::parse("-vp 0 0 1 -vd 0 1 -0.2 -vh 60 -vv 45")
             .unwrap()
             .setup()
@@ -560,10 +594,11 @@ mod tests {
         let mut next_row = 0;
         let stats = pool
             .install(|| {
-                render::<()>(
+                render_in_order::<()>(
                     &tracer,
                     &camera,
                     opts,
+                    order,
                     |row, line| {
                         assert_eq!(row, next_row, "rows arrive top down");
                         next_row += 1;
@@ -659,5 +694,59 @@ mod tests {
         assert!(!big_difference(Rgb::gray(1.0), Rgb::gray(1.04), 0.05));
         assert!(big_difference(Rgb::gray(1.0), Rgb::gray(1.06), 0.05));
         assert!(big_difference(Rgb::gray(0.0), Rgb::gray(1e-3), 0.05));
+    }
+
+    #[test]
+    fn both_step_orders_sample_the_same_pixels() {
+        // Without a cache the order of the steps changes nothing: the same pixels traced,
+        // the same rows handed out, for grids with and without gaps, a last row or column
+        // off the grid, and one traced row only.
+        for (xres, yres, spacing) in [(40, 30, 4), (37, 23, 8), (9, 1, 4), (1, 9, 4), (13, 7, 1)] {
+            let opts = PictureOptions {
+                xres,
+                yres,
+                sample_spacing: spacing,
+                ..PictureOptions::default()
+            };
+            let want = picture_in_order(&opts, 1, 0.05, StageOrder::RowByRow);
+            for threads in [1, 2] {
+                let got = picture_in_order(&opts, threads, 0.05, StageOrder::Pipelined);
+                assert_eq!(
+                    got, want,
+                    "{xres} x {yres}, -ps {spacing}, {threads} threads"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_failed_write_stops_the_render() {
+        let camera = View::parse("-vp 0 0 1 -vd 0 1 -0.2 -vh 60 -vv 45")
+            .unwrap()
+            .setup()
+            .unwrap();
+        let tracer = AnalyticTracer::default();
+        let opts = PictureOptions {
+            xres: 16,
+            yres: 64,
+            ..PictureOptions::default()
+        };
+        let mut rows = 0;
+        let r = render(
+            &tracer,
+            &camera,
+            &opts,
+            |_, _| {
+                rows += 1;
+                if rows == 3 {
+                    Err("disk full")
+                } else {
+                    Ok(())
+                }
+            },
+            |_| {},
+        );
+        assert_eq!(r, Err("disk full"));
+        assert_eq!(rows, 3, "nothing emitted after the error");
     }
 }

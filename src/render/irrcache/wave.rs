@@ -923,4 +923,128 @@ mod tests {
             }
         );
     }
+
+    /// A pipeline of stages whose items depend on earlier stages' results: stage `k` is
+    /// given once stage `k - 2` is back (its items shifted by that stage's first result),
+    /// with an empty stage among them. Returns every stage's results, in order.
+    fn staged(cache: Option<&IrradianceCache>, order: Order, lookahead: usize) -> Vec<Vec<f64>> {
+        let sizes = [37usize, 50, 0, 64, 9, 41, 70];
+        let mut back: Vec<Vec<f64>> = Vec::new();
+        let mut given = 0;
+        let source = |done: Option<Vec<f64>>| {
+            back.extend(done);
+            let mut stages = Vec::new();
+            // Stage k needs stage k - 2's results.
+            while given < sizes.len() && given < back.len() + 2 {
+                let shift = given
+                    .checked_sub(2)
+                    .map_or(0, |k| back[k].first().map_or(0, |&v| v as usize % 7));
+                stages.push((0..sizes[given]).map(|i| given * 100 + i + shift).collect());
+                given += 1;
+            }
+            stages
+        };
+        let work = |&i: &usize| match cache {
+            Some(c) => work(c, i, false),
+            None => i as f64 * 0.5,
+        };
+        let plan = Plan::new(4, 8, lookahead);
+        pipeline(cache, plan, order, source, &work);
+        back
+    }
+
+    /// The definition of a pipeline: each stage one `run_units` call after the other.
+    fn staged_reference(cache: Option<&IrradianceCache>) -> Vec<Vec<f64>> {
+        let sizes = [37usize, 50, 0, 64, 9, 41, 70];
+        let mut back: Vec<Vec<f64>> = Vec::new();
+        for (k, &n) in sizes.iter().enumerate() {
+            let shift = k
+                .checked_sub(2)
+                .map_or(0, |j| back[j].first().map_or(0, |&v| v as usize % 7));
+            let items: Vec<usize> = (0..n).map(|i| k * 100 + i + shift).collect();
+            back.push(run_units(cache, &items, 4, 8, |&i| match cache {
+                Some(c) => work(c, i, false),
+                None => i as f64 * 0.5,
+            }));
+        }
+        back
+    }
+
+    #[test]
+    fn stages_match_one_call_after_another_on_any_thread_count() {
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let c = cache();
+        let want = one.install(|| staged_reference(Some(&c)));
+        let want = (want, outcome(&c, Vec::new()));
+        assert!(want.1 .1.len() > 5, "records made");
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let c = cache();
+            let got = pool.install(|| staged(Some(&c), Order::InOrder, LOOKAHEAD_WAVES));
+            assert_eq!((got, outcome(&c, Vec::new())), want, "{threads} threads");
+        }
+        // Forced speculation across stage ends: later stages' units run first.
+        for lookahead in 1..=3 {
+            let c = cache();
+            let got = one.install(|| staged(Some(&c), Order::FurthestFirst, lookahead));
+            assert_eq!(
+                (got, outcome(&c, Vec::new())),
+                want,
+                "lookahead {lookahead}"
+            );
+        }
+        // Without a cache: the plain map, stage by stage.
+        let plain = one.install(|| staged_reference(None));
+        assert_eq!(plain.iter().map(Vec::len).sum::<usize>(), 271);
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            assert_eq!(
+                pool.install(|| staged(None, Order::InOrder, usize::MAX / 4)),
+                plain
+            );
+        }
+    }
+
+    #[test]
+    fn a_source_that_gives_nothing_ends_the_pipeline() {
+        let mut calls = 0;
+        run_stages::<usize, (), _, _>(
+            None,
+            4,
+            8,
+            |_| {
+                calls += 1;
+                Vec::new()
+            },
+            |_| (),
+        );
+        assert_eq!(calls, 1);
+        // Empty stages come back too, in order.
+        let mut back = Vec::new();
+        let mut given = false;
+        run_stages(
+            None,
+            4,
+            8,
+            |done: Option<Vec<usize>>| {
+                back.extend(done);
+                if std::mem::replace(&mut given, true) {
+                    Vec::new()
+                } else {
+                    vec![vec![], vec![1, 2, 3], vec![]]
+                }
+            },
+            |&i: &usize| i * 2,
+        );
+        assert_eq!(back, vec![vec![], vec![2, 4, 6], vec![]]);
+    }
 }
