@@ -31,8 +31,7 @@ pub use file::CacheFileError;
 pub(crate) use gradient::{estimate, Hemisphere};
 pub use hessian::{principal_radii, HessianRadii, SampleMesh};
 pub use record::{Query, Record};
-pub use wave::{run_units, wave_stats, WaveStats};
-pub use wave::run_stages;
+pub use wave::{run_stages, run_units, wave_stats, WaveStats};
 
 use crate::material::{Rgb, FTINY};
 use glam::DVec3;
