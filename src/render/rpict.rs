@@ -12,10 +12,13 @@
 //! Every pixel's randomness (jitter, and the tracer's stream through
 //! [`TraceRequest::sample_index`]) is keyed by the pixel index, and which pixels are traced
 //! depends only on traced values, so the picture does not depend on the thread count.
-//! With an irradiance cache, each parallel step (a traced row's grid pixels, the gaps
-//! refined along it, the columns filled below it) runs as waves of `WAVE_UNITS` units of
-//! [`UNIT_PIXELS`] (see [`super::irrcache::run_units`]), so the cache, too, fills the
-//! same way on any thread count.
+//! The parallel steps (a traced row's grid pixels, the gaps refined along it, the columns
+//! filled between two traced rows) are the stages of one pipeline
+//! ([`super::irrcache::run_stages`]), each run as waves of `WAVE_UNITS` units of
+//! [`UNIT_PIXELS`], so with an irradiance cache the cache, too, fills the same way on any
+//! thread count. The steps come one row ahead ([`StageOrder::Pipelined`]): each needs the
+//! results of the step two before it only, so threads go on with the next step while one
+//! finishes.
 
 use super::counter::count_rays;
 use super::irrcache::run_stages;

@@ -36,6 +36,17 @@
 //! again, so a unit that rayon nests inside another (while it waits) cannot deadlock. On
 //! one thread every unit starts with the waves before it merged, so nothing is speculative.
 //!
+//! # Stages
+//!
+//! [`run_stages`] runs a pipeline of such calls: each *stage* is cut into units and waves
+//! as above (no wave spans two stages), wave numbers run on across stages, and a wave sees
+//! the records of every wave before it, so the result is that of one [`run_units`] call
+//! per stage in the same order. The stages come from a driver closure on the calling
+//! thread, handed each stage's results once it is merged; since threads take units of any
+//! stage given (within the lookahead), they go on with the next stages while one ends.
+//! The calling thread runs units too and waits (on a condition variable) only when it has
+//! neither a stage to hand back nor a unit it may start; spawned workers never wait.
+//!
 //! A unit's new records and counters (records made, lookups interpolated) live in a
 //! thread-local stack of [`UnitScope`]s while it runs (a stack, so a unit nested inside
 //! another keeps its own) and are committed with its wave: a rerun unit's first attempt
@@ -325,6 +336,8 @@ struct State<I, T> {
     stages: VecDeque<Stage<I, T>>,
     /// Threads running units: spawned workers not yet returned, and the caller.
     workers: usize,
+    /// A unit panicked (it will never finish): the caller stops waiting for it.
+    panicked: bool,
     stats: WaveStats,
 }
 
@@ -377,7 +390,7 @@ struct Shared<'a, I, F, T> {
     f: &'a F,
     state: Mutex<State<I, T>>,
     /// Signalled whenever a unit finishes (the caller waits on it when it has nothing to
-    /// run and nothing to hand back).
+    /// run and nothing to hand back), or panics.
     changed: Condvar,
 }
 
@@ -439,6 +452,7 @@ where
             waves: 0,
             stages: VecDeque::new(),
             workers: 1,
+            panicked: false,
             stats: WaveStats::default(),
         }),
         changed: Condvar::new(),
@@ -501,6 +515,9 @@ where
                 let mut st = self.run(picked);
                 self.spawn_workers(&mut st, s);
                 continue;
+            }
+            if st.panicked {
+                return; // the scope passes the worker's panic on
             }
             drop(self.changed.wait(st).unwrap_or_else(|e| e.into_inner()));
         }
@@ -574,6 +591,17 @@ where
             let end = ((local + 1) * self.plan.unit).min(stage.items.len());
             (stage.items.clone(), local * self.plan.unit..end)
         };
+        // A unit that panics never finishes: tell the caller, who would wait for it.
+        struct Unwinding<'g, I, T>(&'g Mutex<State<I, T>>, &'g Condvar);
+        impl<I, T> Drop for Unwinding<'_, I, T> {
+            fn drop(&mut self) {
+                if std::thread::panicking() {
+                    self.0.lock().unwrap_or_else(|e| e.into_inner()).panicked = true;
+                    self.1.notify_all();
+                }
+            }
+        }
+        let _unwinding = Unwinding(&self.state, &self.changed);
         let map = || items[range].iter().map(self.f).collect::<Vec<T>>();
         let (results, scope) = match self.cache {
             Some(cache) => {
@@ -1046,5 +1074,28 @@ mod tests {
             |&i: &usize| i * 2,
         );
         assert_eq!(back, vec![vec![], vec![2, 4, 6], vec![]]);
+    }
+
+    #[test]
+    fn a_panicking_unit_reaches_the_caller_on_any_thread_count() {
+        let items: Vec<usize> = (0..200).collect();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            // Slow units beside the one that panics, so that the caller is waiting for it.
+            let c = cache();
+            let run = std::panic::AssertUnwindSafe(|| {
+                pool.install(|| {
+                    run_units(Some(&c), &items, 4, 8, |&i| {
+                        assert!(i != 37, "unit 9 fails");
+                        std::thread::sleep(std::time::Duration::from_micros(50));
+                        i
+                    })
+                })
+            });
+            assert!(std::panic::catch_unwind(run).is_err(), "{threads} threads");
+        }
     }
 }
