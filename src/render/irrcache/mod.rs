@@ -31,7 +31,7 @@ pub use file::CacheFileError;
 pub(crate) use gradient::{estimate, Hemisphere};
 pub use hessian::{mesh_terms, HessianRadii, MeshTerms, SampleMesh};
 pub use record::{Query, Record};
-pub use wave::{run_units, wave_stats, WaveStats};
+pub use wave::{run_stages, run_units, wave_stats, WaveStats};
 
 use crate::material::{Rgb, FTINY};
 use glam::DVec3;
