@@ -71,8 +71,19 @@ pub struct MaterialEntry<'a> {
 #[derive(Debug, Default)]
 struct MaterialTable {
     scene: Arc<Scene>,
-    compiled: IndexMap<Material>,
-    resolved: IndexMap<Option<ObjIndex>>,
+    materials: Vec<Material>,
+    /// Every modifier index that leads to a compiled material: one lookup per hit.
+    slots: IndexMap<Slot>,
+}
+
+/// Where a modifier leads: its material primitive, that material's place in
+/// [`MaterialTable::materials`], and whether nothing needs evaluating on the way
+/// ([`World::is_plain`], filled in once the modifier table is compiled).
+#[derive(Clone, Copy, Debug)]
+struct Slot {
+    target: ObjIndex,
+    material: u32,
+    plain: bool,
 }
 
 impl MaterialTable {
@@ -82,11 +93,10 @@ impl MaterialTable {
         search: &[PathBuf],
         warnings: &mut Vec<String>,
     ) -> Result<MaterialTable, WorldError> {
-        let mut t = MaterialTable {
-            scene,
-            ..MaterialTable::default()
+        let mut t = Resolving {
+            compiled: IndexMap::default(),
+            resolved: IndexMap::default(),
         };
-        let scene = t.scene.clone();
         // Modifiers of surfaces (warned about); every other modifier is resolved quietly, since
         // mesh slots and alternates may name any of them.
         let mut used: Vec<ObjIndex> = Vec::new();
@@ -138,13 +148,48 @@ impl MaterialTable {
                 }
             }
         }
-        Ok(t)
+        // Materials in primitive order, so the table does not depend on hash order.
+        let mut targets: Vec<ObjIndex> = t.compiled.keys().copied().collect();
+        targets.sort_unstable();
+        let place: IndexMap<u32> = (targets.iter().enumerate())
+            .map(|(k, &i)| (i, k as u32))
+            .collect();
+        let slots = (t.resolved.iter())
+            .filter_map(|(&m, &target)| {
+                let target = target?;
+                let material = *place.get(&target)?;
+                let plain = false;
+                Some((m, Slot { target, material, plain }))
+            })
+            .collect();
+        let materials = targets
+            .iter()
+            .filter_map(|i| t.compiled.remove(i))
+            .collect();
+        Ok(MaterialTable {
+            scene,
+            materials,
+            slots,
+        })
     }
 
-    fn lookup(&self, index: ObjIndex) -> Option<(ObjIndex, &Material)> {
-        let target = (*self.resolved.get(&index)?)?;
-        self.compiled.get(&target).map(|m| (target, m))
+    fn lookup(&self, index: ObjIndex) -> Option<(Slot, &Material)> {
+        let slot = *self.slots.get(&index)?;
+        Some((slot, self.materials.get(slot.material as usize)?))
     }
+
+    /// Marks the slots whose chain needs no evaluation (`plain(modifier index)`).
+    fn mark_plain(&mut self, plain: impl Fn(ObjIndex) -> bool) {
+        for (&m, slot) in self.slots.iter_mut() {
+            slot.plain = plain(m);
+        }
+    }
+}
+
+/// A table's maps while its modifiers are being resolved and compiled.
+struct Resolving {
+    compiled: IndexMap<Material>,
+    resolved: IndexMap<Option<ObjIndex>>,
 }
 
 /// The modifiers a material refers to by name (they must be compiled too).
@@ -347,6 +392,15 @@ impl World {
         }
         let modifiers = ModifierTable::compile_geometry(&scene, &geometry, compile)?;
         warnings.extend(modifiers.warnings().iter().cloned());
+        let plain = |m: MaterialRef| modifiers.is_empty() || modifiers.plain_material(m).is_some();
+        for (s, t) in scene_tables.iter_mut().enumerate() {
+            let scene = s as SceneId;
+            t.mark_plain(|index| plain(MaterialRef::Scene { scene, index }));
+        }
+        for (mesh, t) in mesh_tables.iter_mut().enumerate() {
+            let mesh = mesh as MeshId;
+            t.mark_plain(|index| plain(MaterialRef::MeshModifier { mesh, index }));
+        }
         let mut world = World {
             scene,
             geometry,
@@ -418,12 +472,33 @@ impl World {
 
     /// The material that modifier `index` of `table` resolves to (alternates, antimatter).
     pub fn material_in(&self, table: TableId, index: ObjIndex) -> Option<MaterialEntry<'_>> {
-        let (target, material) = self.table(table)?.lookup(index)?;
+        let (slot, material) = self.table(table)?.lookup(index)?;
         Some(MaterialEntry {
             material,
             table,
-            index: target,
+            index: slot.target,
         })
+    }
+
+    /// [`World::material`] and [`World::is_plain`] of a hit's modifier in one lookup (the
+    /// renderer asks both at every hit).
+    pub fn material_plain(&self, m: MaterialRef) -> (Option<MaterialEntry<'_>>, bool) {
+        let (table, index) = match m {
+            MaterialRef::Void => return (None, self.is_plain(m)),
+            MaterialRef::Scene { scene, index } => (TableId::Scene(scene), index),
+            MaterialRef::MeshModifier { mesh, index } => (TableId::Mesh(mesh), index),
+        };
+        match self.table(table).and_then(|t| t.lookup(index)) {
+            Some((slot, material)) => (
+                Some(MaterialEntry {
+                    material,
+                    table,
+                    index: slot.target,
+                }),
+                slot.plain,
+            ),
+            None => (None, self.is_plain(m)),
+        }
     }
 
     /// The name of primitive `index` in `table`.

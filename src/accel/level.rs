@@ -32,6 +32,9 @@ struct Search<'a> {
     ray: &'a Ray,
     filter: Option<&'a dyn Fn(&Hit) -> bool>,
     any: bool,
+    /// A simple surface of this level that is passed over untested (the source a shadow
+    /// ray is aimed at).
+    skip: Option<ObjIndex>,
     best_simple: Option<(usize, f64)>,
     best_nested: Option<Hit>,
 }
@@ -127,6 +130,7 @@ impl Level {
         let nested = match &e.shape {
             Shape::Instance(inst) => inst.intersect(ray, *t_max, e.prim, s.filter, s.any),
             Shape::Mesh(m) => m.intersect(ray, *t_max, e.prim, self.scene, s.filter, s.any),
+            _ if s.skip == Some(e.prim) => return false,
             shape => {
                 let Some(mut t) = shape.intersect_simple(ray, *t_max) else {
                     return false;
@@ -193,37 +197,64 @@ impl Level {
         filter: Option<&dyn Fn(&Hit) -> bool>,
         any: bool,
     ) -> Option<Hit> {
-        if self.entries.is_empty() {
-            return None;
+        let mut search = Search::new(ray, filter, any, None);
+        self.run(&mut search, t_max);
+        // The whole hit is built (and a nested one moved) only here, once; a miss moves
+        // nothing (a hit is a few hundred bytes).
+        match search.best_simple {
+            Some((k, t)) => self.simple_hit(&self.entries[k], ray, t),
+            None if search.best_nested.is_none() => None,
+            None => search.best_nested,
         }
-        let mut search = Search {
-            ray,
-            filter,
-            any,
-            best_simple: None,
-            best_nested: None,
-        };
+    }
+
+    /// True if anything but the simple surface `skip` (instances and meshes are never
+    /// skipped) lies in `(ray.t_min, t_max)`; no hit is built.
+    pub(crate) fn occluded_skipping(&self, ray: &Ray, t_max: f64, skip: Option<ObjIndex>) -> bool {
+        let mut search = Search::new(ray, None, true, skip);
+        self.run(&mut search, t_max);
+        search.best_simple.is_some() || search.best_nested.is_some()
+    }
+
+    /// Visits every surface the ray may hit below `t_max`, keeping the best in `search`.
+    #[inline(always)]
+    fn run(&self, search: &mut Search, t_max: f64) {
+        if self.entries.is_empty() {
+            return;
+        }
+        let ray = search.ray;
         let mut t_best = t_max;
         if self.entries.len() == 1 {
             // A lone surface (typically one big mesh): its own test culls as well as one box
             // would, so skip the tree (and its traversal set-up) altogether.
-            self.visit(0, &mut search, &mut t_best);
+            self.visit(0, search, &mut t_best);
         } else {
             let reach = t_max.min(ray.origin.distance(self.center) + self.magnitude * 2.0);
             let box_ray = BoxRay::new(ray.origin, ray.dir, ray.t_min, reach);
             match &self.index {
-                Index::Flat(f) => {
-                    f.traverse(&box_ray, &mut t_best, |k, t| self.visit(k, &mut search, t))
-                }
+                Index::Flat(f) => f.traverse(&box_ray, &mut t_best, |k, t| self.visit(k, search, t)),
                 Index::Tree(tree) => tree.traverse(&box_ray, &mut t_best, |range, t| {
-                    range.into_iter().any(|k| self.visit(k, &mut search, t))
+                    range.into_iter().any(|k| self.visit(k, search, t))
                 }),
             }
         }
-        // The whole hit is built (and a nested one moved) only here, once.
-        match search.best_simple {
-            Some((k, t)) => self.simple_hit(&self.entries[k], ray, t),
-            None => search.best_nested,
+    }
+}
+
+impl<'a> Search<'a> {
+    fn new(
+        ray: &'a Ray,
+        filter: Option<&'a dyn Fn(&Hit) -> bool>,
+        any: bool,
+        skip: Option<ObjIndex>,
+    ) -> Search<'a> {
+        Search {
+            ray,
+            filter,
+            any,
+            skip,
+            best_simple: None,
+            best_nested: None,
         }
     }
 }

@@ -153,7 +153,15 @@ impl SceneGeometry {
 
     /// True if anything lies in `(ray.t_min, t_max)` (shadow rays).
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
-        self.top.trace(ray, t_max, None, true).is_some()
+        self.top.occluded_skipping(ray, t_max, None)
+    }
+
+    /// True if anything but the top-scene surface `source` lies in `(ray.t_min, t_max)`:
+    /// a shadow ray's first test, which need not look at the source it is aimed at (only a
+    /// simple surface of the top scene is skipped, the one a source hit reports as its
+    /// whole chain; the same primitive reached through an instance or mesh still counts).
+    pub fn occluded_except(&self, ray: &Ray, t_max: f64, source: ObjIndex) -> bool {
+        self.top.occluded_skipping(ray, t_max, Some(source))
     }
 
     /// True if anything that `accept` returns true for lies in `(ray.t_min, t_max)`.

@@ -215,11 +215,19 @@ impl Tracer {
         } else {
             f64::INFINITY
         };
+        // Most shadow rays reach their source unobstructed: one any-hit query that skips
+        // the source settles them without building the source's hit. Anything else in the
+        // way (even past the source, within the reach) takes the full walk below.
+        if !world.geometry.occluded_except(&ray, reach, src.prim) {
+            super::counter::count_ray();
+            return Rgb::WHITE;
+        }
         let mut trans = Rgb::WHITE;
         let mut clip = ClipSet::default();
         for _ in 0..MAX_SHADOW_PASSES {
             super::counter::count_ray();
-            let Some(h) = world.geometry.intersect(&ray, reach) else {
+            let found = world.geometry.intersect(&ray, reach);
+            let Some(h) = found.as_ref() else {
                 // Distant: escaped toward it. Local: reached the sample point (grazing).
                 return trans;
             };
@@ -227,12 +235,12 @@ impl Tracer {
                 return trans;
             }
             let frame = crate::world::shading_frame(&h, ray.dir);
-            let entry = world.material(h.material);
+            let (entry, plain) = world.material_plain(h.material);
             let clipped = !clip.0.is_empty()
                 && matches!(h.material, MaterialRef::Scene { scene: 0, index } if clip.contains(index));
             let outcome = match entry.map(|e| e.material) {
                 _ if clipped => Some((Rgb::WHITE, ray.dir)),
-                _ if !world.is_plain(h.material) => self.shadow_modified(&h, &frame, src),
+                _ if !plain => self.shadow_modified(&h, &frame, src),
                 Some(Material::Antimatter(a)) => {
                     if let ClipAction::Continue(set) = a.hit(&frame, &clip, false) {
                         clip = set;

@@ -256,7 +256,9 @@ impl Tracer {
         let mut segments: Vec<Segment> = Vec::new();
         for _ in 0..MAX_PASSES {
             super::counter::count_ray();
-            let Some(hit) = self.world.geometry.intersect(&ray, aft - travelled) else {
+            // Borrowed, not moved out: a hit is a few hundred bytes.
+            let found = self.world.geometry.intersect(&ray, aft - travelled);
+            let Some(hit) = found.as_ref() else {
                 if aft.is_finite() {
                     // Nothing nearer than the aft plane: black, seen through the medium.
                     self.push_segment(&mut segments, &ray, aft - travelled, &medium);
@@ -289,7 +291,7 @@ impl Tracer {
                 ..st.clone()
             };
             let st = &st_hit;
-            let plain_entry = self.world.material(hit.material);
+            let (plain_entry, plain) = self.world.material_plain(hit.material);
             if let Some(e) = plain_entry {
                 if let Material::Mist(mist) = e.material {
                     let patterned = super::medium::patterned_mist(
@@ -309,7 +311,7 @@ impl Tracer {
                 }
             }
             // Patterns, textures and mixtures (patterned.rs); plain hits go on below.
-            let modified = (!self.world.is_plain(hit.material))
+            let modified = (!plain)
                 .then(|| self.shade_modified(&hit, &frame, st.eye_dist, st, rng, &mut clip));
             let mut entry = match modified {
                 Some(_) => None,
