@@ -197,21 +197,39 @@ impl Level {
         filter: Option<&dyn Fn(&Hit) -> bool>,
         any: bool,
     ) -> Option<Hit> {
-        let mut search = Search::new(ray, filter, any, None);
+        // Written out, not made by a function: a search holds a whole (nested) hit, a few
+        // hundred bytes that a returned value would be copied through.
+        let mut search = Search {
+            ray,
+            filter,
+            any,
+            skip: None,
+            best_simple: None,
+            best_nested: None,
+        };
         self.run(&mut search, t_max);
         // The whole hit is built (and a nested one moved) only here, once; a miss moves
-        // nothing (a hit is a few hundred bytes).
-        match search.best_simple {
-            Some((k, t)) => self.simple_hit(&self.entries[k], ray, t),
-            None if search.best_nested.is_none() => None,
-            None => search.best_nested,
+        // nothing.
+        if let Some((k, t)) = search.best_simple {
+            return self.simple_hit(&self.entries[k], ray, t);
         }
+        if search.best_nested.is_none() {
+            return None;
+        }
+        search.best_nested
     }
 
     /// True if anything but the simple surface `skip` (instances and meshes are never
     /// skipped) lies in `(ray.t_min, t_max)`; no hit is built.
     pub(crate) fn occluded_skipping(&self, ray: &Ray, t_max: f64, skip: Option<ObjIndex>) -> bool {
-        let mut search = Search::new(ray, None, true, skip);
+        let mut search = Search {
+            ray,
+            filter: None,
+            any: true,
+            skip,
+            best_simple: None,
+            best_nested: None,
+        };
         self.run(&mut search, t_max);
         search.best_simple.is_some() || search.best_nested.is_some()
     }
@@ -237,24 +255,6 @@ impl Level {
                     range.into_iter().any(|k| self.visit(k, search, t))
                 }),
             }
-        }
-    }
-}
-
-impl<'a> Search<'a> {
-    fn new(
-        ray: &'a Ray,
-        filter: Option<&'a dyn Fn(&Hit) -> bool>,
-        any: bool,
-        skip: Option<ObjIndex>,
-    ) -> Search<'a> {
-        Search {
-            ray,
-            filter,
-            any,
-            skip,
-            best_simple: None,
-            best_nested: None,
         }
     }
 }

@@ -21,8 +21,20 @@ pub struct Antimatter {
 }
 
 /// The modifiers a ray is currently blind to.
-#[derive(Clone, Debug, Default, Eq)]
+#[derive(Debug, Default, Eq)]
 pub struct ClipSet(pub Vec<ObjIndex>);
+
+/// Cloned into every ray spawned; almost always empty, which `Vec::clone` would still take
+/// its general path for.
+impl Clone for ClipSet {
+    fn clone(&self) -> ClipSet {
+        if self.0.is_empty() {
+            ClipSet(Vec::new())
+        } else {
+            ClipSet(self.0.clone())
+        }
+    }
+}
 
 /// Compared for every ray that is shaded; almost always both sets are empty, which the
 /// derived comparison would still hand to `memcmp`.

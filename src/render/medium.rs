@@ -47,7 +47,7 @@ pub const MAX_SCATTER_SAMPLES: usize = 16;
 const OPAQUE_DEPTH: f64 = 92.0;
 
 /// The medium a ray travels in.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct MediumState {
     /// Extinction (absorption plus scattering) per unit length.
     pub extinction: Rgb,
@@ -57,6 +57,23 @@ pub struct MediumState {
     pub eccentricity: f64,
     /// Indices into `World::sources` of the sources scattering into the ray.
     pub sources: Vec<usize>,
+}
+
+/// Cloned into every ray spawned; the source list is almost always empty, which
+/// `Vec::clone` would still take its general path for.
+impl Clone for MediumState {
+    fn clone(&self) -> MediumState {
+        MediumState {
+            extinction: self.extinction,
+            albedo: self.albedo,
+            eccentricity: self.eccentricity,
+            sources: if self.sources.is_empty() {
+                Vec::new()
+            } else {
+                self.sources.clone()
+            },
+        }
+    }
 }
 
 /// Compared for every ray that is shaded; the source lists are almost always empty, which
