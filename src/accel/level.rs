@@ -9,6 +9,9 @@ use crate::geom::{Hit, Ray, Shape};
 use crate::scene::{ObjIndex, PrimType};
 use glam::DVec3;
 
+/// No surface to skip (no scene has this many primitives).
+pub(crate) const NO_SKIP: ObjIndex = ObjIndex::MAX;
+
 /// One surface of a level with what a hit on it reports.
 #[derive(Clone, Debug)]
 pub(crate) struct Entry {
@@ -32,11 +35,13 @@ struct Search<'a> {
     ray: &'a Ray,
     filter: Option<&'a dyn Fn(&Hit) -> bool>,
     any: bool,
-    /// A simple surface of this level that is passed over untested (the source a shadow
-    /// ray is aimed at).
-    skip: Option<ObjIndex>,
+    /// Simple surfaces of this level that are passed over untested (the source a shadow
+    /// ray is aimed at, the polygon it leaves); [`NO_SKIP`] for none.
+    skip: [ObjIndex; 2],
     best_simple: Option<(usize, f64)>,
-    best_nested: Option<Hit>,
+    /// The caller's result: a whole hit, a few hundred bytes, is not kept in the search
+    /// (initialising one in place compiled to a copy of the empty value).
+    best_nested: &'a mut Option<Hit>,
 }
 
 /// The surfaces of one scene in index order, with their index.
@@ -130,7 +135,7 @@ impl Level {
         let nested = match &e.shape {
             Shape::Instance(inst) => inst.intersect(ray, *t_max, e.prim, s.filter, s.any),
             Shape::Mesh(m) => m.intersect(ray, *t_max, e.prim, self.scene, s.filter, s.any),
-            _ if s.skip == Some(e.prim) => return false,
+            _ if s.skip[0] == e.prim || s.skip[1] == e.prim => return false,
             shape => {
                 let Some(mut t) = shape.intersect_simple(ray, *t_max) else {
                     return false;
@@ -155,14 +160,14 @@ impl Level {
                 }
                 *t_max = t;
                 s.best_simple = Some((k, t));
-                s.best_nested = None;
+                *s.best_nested = None;
                 return s.any;
             }
         };
         match nested {
             Some(h) => {
                 *t_max = h.t;
-                s.best_nested = Some(h);
+                *s.best_nested = Some(h);
                 s.best_simple = None;
                 s.any
             }
@@ -197,41 +202,37 @@ impl Level {
         filter: Option<&dyn Fn(&Hit) -> bool>,
         any: bool,
     ) -> Option<Hit> {
-        // Written out, not made by a function: a search holds a whole (nested) hit, a few
-        // hundred bytes that a returned value would be copied through.
+        let mut nested = None;
         let mut search = Search {
             ray,
             filter,
             any,
-            skip: None,
+            skip: [NO_SKIP; 2],
             best_simple: None,
-            best_nested: None,
+            best_nested: &mut nested,
         };
         self.run(&mut search, t_max);
-        // The whole hit is built (and a nested one moved) only here, once; a miss moves
-        // nothing.
+        // The whole hit is built (and a nested one moved) only here, once.
         if let Some((k, t)) = search.best_simple {
             return self.simple_hit(&self.entries[k], ray, t);
         }
-        if search.best_nested.is_none() {
-            return None;
-        }
-        search.best_nested
+        nested
     }
 
-    /// True if anything but the simple surface `skip` (instances and meshes are never
-    /// skipped) lies in `(ray.t_min, t_max)`; no hit is built.
-    pub(crate) fn occluded_skipping(&self, ray: &Ray, t_max: f64, skip: Option<ObjIndex>) -> bool {
+    /// True if anything but the simple surfaces `skip` ([`NO_SKIP`] for none; instances and
+    /// meshes are never skipped) lies in `(ray.t_min, t_max)`; no hit is built.
+    pub(crate) fn occluded_skipping(&self, ray: &Ray, t_max: f64, skip: [ObjIndex; 2]) -> bool {
+        let mut nested = None;
         let mut search = Search {
             ray,
             filter: None,
             any: true,
             skip,
             best_simple: None,
-            best_nested: None,
+            best_nested: &mut nested,
         };
         self.run(&mut search, t_max);
-        search.best_simple.is_some() || search.best_nested.is_some()
+        search.best_simple.is_some() || nested.is_some()
     }
 
     /// Visits every surface the ray may hit below `t_max`, keeping the best in `search`.

@@ -153,15 +153,23 @@ impl SceneGeometry {
 
     /// True if anything lies in `(ray.t_min, t_max)` (shadow rays).
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
-        self.top.occluded_skipping(ray, t_max, None)
+        self.top.occluded_skipping(ray, t_max, [level::NO_SKIP; 2])
     }
 
-    /// True if anything but the top-scene surface `source` lies in `(ray.t_min, t_max)`:
-    /// a shadow ray's first test, which need not look at the source it is aimed at (only a
-    /// simple surface of the top scene is skipped, the one a source hit reports as its
-    /// whole chain; the same primitive reached through an instance or mesh still counts).
-    pub fn occluded_except(&self, ray: &Ray, t_max: f64, source: ObjIndex) -> bool {
-        self.top.occluded_skipping(ray, t_max, Some(source))
+    /// True if anything but the top-scene surfaces `source` and `origin` lies in
+    /// `(ray.t_min, t_max)`: a shadow ray's first test, which need not look at the source it
+    /// is aimed at, nor at the polygon it leaves (a ray spawned off a plane never meets it
+    /// again). Only simple surfaces of the top scene are skipped, the ones a hit reports as
+    /// its whole chain; the same primitive reached through an instance or mesh still counts.
+    pub fn occluded_except(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        source: ObjIndex,
+        origin: Option<ObjIndex>,
+    ) -> bool {
+        let origin = origin.unwrap_or(level::NO_SKIP);
+        self.top.occluded_skipping(ray, t_max, [source, origin])
     }
 
     /// True if anything that `accept` returns true for lies in `(ray.t_min, t_max)`.

@@ -217,8 +217,15 @@ impl Tracer {
         };
         // Most shadow rays reach their source unobstructed: one any-hit query that skips
         // the source settles them without building the source's hit. Anything else in the
-        // way (even past the source, within the reach) takes the full walk below.
-        if !world.geometry.occluded_except(&ray, reach, src.prim) {
+        // way (even past the source, within the reach) takes the full walk below. The
+        // polygon the ray leaves is skipped too: spawned off its plane, the ray cannot
+        // meet it (see `Hit::spawn_ray`).
+        let on_top_polygon = hit.kind == crate::scene::PrimType::Polygon
+            && hit.scene == 0
+            && hit.mesh.is_none()
+            && hit.chain.as_slice().len() == 1;
+        let origin = on_top_polygon.then(|| hit.prim());
+        if !world.geometry.occluded_except(&ray, reach, src.prim, origin) {
             super::counter::count_ray();
             return Rgb::WHITE;
         }

@@ -348,7 +348,13 @@ pub fn divisions(size: f64, dist: f64, ds: f64) -> usize {
     if !all_positive {
         return 1;
     }
-    let n = (size / (ds * dist)).ceil();
+    let q = size / (ds * dist);
+    if q <= 1.0 {
+        // One partition covers it (a weak ray's coarse cut): the same 1 the ceiling and
+        // clamp below give, without the software `ceil` of baseline x86-64.
+        return 1;
+    }
+    let n = q.ceil();
     if n.is_finite() {
         (n as usize).clamp(1, MAX_DIVISIONS)
     } else {
