@@ -345,7 +345,12 @@ impl Tracer {
             self.push_segment(&mut segments, &ray, hit.t, &medium);
             match outcome {
                 Outcome::Value(v, extra) => {
-                    let v = self.fold_segments(v, &segments, rng);
+                    // No medium travelled (nearly every ray): nothing to fold.
+                    let v = if segments.is_empty() {
+                        v
+                    } else {
+                        self.fold_segments(v, &segments, rng)
+                    };
                     return (v, travelled + hit.t + extra);
                 }
                 Outcome::Pass | Outcome::Alternate(_) => {
