@@ -159,7 +159,14 @@ impl MaterialTable {
                 let target = target?;
                 let material = *place.get(&target)?;
                 let plain = false;
-                Some((m, Slot { target, material, plain }))
+                Some((
+                    m,
+                    Slot {
+                        target,
+                        material,
+                        plain,
+                    },
+                ))
             })
             .collect();
         let materials = targets
@@ -818,5 +825,49 @@ impl std::hash::Hasher for IndexHasher {
         for &b in bytes {
             self.0 = (self.0 ^ b as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `material_plain` answers what `material` and `is_plain` answer, for every kind of
+    /// modifier reference: plain, patterned, an illum's alternate, void, out of range.
+    #[test]
+    fn material_plain_agrees_with_material_and_is_plain() {
+        let text = "void plastic paint 0 0 5 .5 .5 .5 0 0\n\
+            void brightfunc dim 2 0.5 . 0 0\n\
+            dim plastic dimmed 0 0 5 .5 .5 .5 0 0\n\
+            void illum window 1 paint 0 3 1 1 1\n\
+            paint sphere a 0 0 4 0 0 0 1\n\
+            dimmed sphere b 0 0 4 3 0 0 1\n\
+            window polygon w 0 0 9 0 0 5 1 0 5 1 1 5\n";
+        let scene =
+            crate::scene::load_str(text, "test", &LoadOptions::default()).expect("scene parses");
+        let n = scene.len() as ObjIndex;
+        let w = World::from_scene(scene).expect("world builds");
+        let mut refs = vec![MaterialRef::Void];
+        refs.extend((0..n + 2).map(|index| MaterialRef::Scene { scene: 0, index }));
+        refs.push(MaterialRef::Scene { scene: 7, index: 0 });
+        let mut plain_seen = [false; 2];
+        for m in refs {
+            let (entry, plain) = w.material_plain(m);
+            let expect = w.material(m);
+            assert_eq!(plain, w.is_plain(m), "{m:?}");
+            assert_eq!(
+                entry.map(|e| (e.table, e.index)),
+                expect.map(|e| (e.table, e.index))
+            );
+            if let (Some(a), Some(b)) = (entry, expect) {
+                assert!(std::ptr::eq(a.material, b.material), "{m:?}");
+                plain_seen[plain as usize] = true;
+            }
+        }
+        assert_eq!(
+            plain_seen,
+            [true, true],
+            "both kinds of chain were looked up"
+        );
     }
 }

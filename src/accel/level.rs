@@ -251,7 +251,9 @@ impl Level {
             let reach = t_max.min(ray.origin.distance(self.center) + self.magnitude * 2.0);
             let box_ray = BoxRay::new(ray.origin, ray.dir, ray.t_min, reach);
             match &self.index {
-                Index::Flat(f) => f.traverse(&box_ray, &mut t_best, |k, t| self.visit(k, search, t)),
+                Index::Flat(f) => {
+                    f.traverse(&box_ray, &mut t_best, |k, t| self.visit(k, search, t))
+                }
                 Index::Tree(tree) => tree.traverse(&box_ray, &mut t_best, |range, t| {
                     range.into_iter().any(|k| self.visit(k, search, t))
                 }),

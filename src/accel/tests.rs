@@ -765,8 +765,45 @@ fn bvh_matches_brute_force_on_random_scenes() {
             let h = g.intersect(&r, f64::INFINITY);
             assert_eq!(h.map(|h| (h.prim(), h.t)), best, "seed {seed}");
             assert_eq!(g.occluded(&r, f64::INFINITY), best.is_some());
+            // Skipping the nearest surface and another one: occluded exactly when a third
+            // surface is hit.
+            if let Some((first, _)) = best {
+                let other = rng.gen_range(1..scene.prims.len() as u32);
+                let third = shapes.iter().any(|(i, s)| {
+                    *i != first && *i != other && s.intersect_simple(&r, f64::INFINITY).is_some()
+                });
+                let skipped = g.occluded_except(&r, f64::INFINITY, first, Some(other));
+                assert_eq!(skipped, third, "seed {seed}");
+            }
         }
     }
+}
+
+#[test]
+fn occluded_except_passes_over_the_named_surfaces_only() {
+    // Two spheres on the ray, at t = 4 (prim 1) and t = 8 (prim 2): a flat level.
+    let g = geometry(&scene_of(vec![
+        (PrimType::Sphere, vec![0.0, 0.0, 0.0, 1.0]),
+        (PrimType::Sphere, vec![0.0, 0.0, -5.0, 1.0]),
+    ]));
+    let r = ray([0.0, 0.0, 5.0], [0.0, 0.0, -1.0]);
+    assert!(
+        g.occluded_except(&r, 100.0, 1, None),
+        "the far sphere still blocks"
+    );
+    assert!(
+        g.occluded_except(&r, 100.0, 2, None),
+        "the near sphere blocks"
+    );
+    assert!(
+        !g.occluded_except(&r, 100.0, 1, Some(2)),
+        "both passed over"
+    );
+    assert!(
+        !g.occluded_except(&r, 6.0, 1, None),
+        "the far sphere lies beyond t_max"
+    );
+    assert!(g.occluded_except(&r, 6.0, 2, None));
 }
 
 #[test]

@@ -225,7 +225,10 @@ impl Tracer {
             && hit.mesh.is_none()
             && hit.chain.as_slice().len() == 1;
         let origin = on_top_polygon.then(|| hit.prim());
-        if !world.geometry.occluded_except(&ray, reach, src.prim, origin) {
+        if !world
+            .geometry
+            .occluded_except(&ray, reach, src.prim, origin)
+        {
             super::counter::count_ray();
             return Rgb::WHITE;
         }
