@@ -241,23 +241,23 @@ impl Tracer {
                 // Distant: escaped toward it. Local: reached the sample point (grazing).
                 return trans;
             };
-            if src.is_hit_by(&h) {
+            if src.is_hit_by(h) {
                 return trans;
             }
-            let frame = crate::world::shading_frame(&h, ray.dir);
+            let frame = crate::world::shading_frame(h, ray.dir);
             let (entry, plain) = world.material_plain(h.material);
             let clipped = !clip.0.is_empty()
                 && matches!(h.material, MaterialRef::Scene { scene: 0, index } if clip.contains(index));
             let outcome = match entry.map(|e| e.material) {
                 _ if clipped => Some((Rgb::WHITE, ray.dir)),
-                _ if !plain => self.shadow_modified(&h, &frame, src),
+                _ if !plain => self.shadow_modified(h, &frame, src),
                 Some(Material::Antimatter(a)) => {
                     if let ClipAction::Continue(set) = a.hit(&frame, &clip, false) {
                         clip = set;
                     }
                     Some((Rgb::WHITE, ray.dir))
                 }
-                _ => self.shadow_at(entry, &h, &frame, src),
+                _ => self.shadow_at(entry, h, &frame, src),
             };
             match outcome {
                 None => return Rgb::BLACK,

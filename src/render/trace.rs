@@ -271,14 +271,14 @@ impl Tracer {
                 self.push_segment(&mut segments, &ray, f64::INFINITY, &medium);
                 return (self.fold_segments(v, &segments, rng), f64::INFINITY);
             };
-            if is_clipped(&hit, &clip.set) {
+            if is_clipped(hit, &clip.set) {
                 clip.inside += if hit.front { 1 } else { -1 };
                 travelled += hit.t;
                 self.push_segment(&mut segments, &ray, hit.t, &medium);
                 ray = hit.spawn_ray(ray.dir);
                 continue;
             }
-            let frame = shading_frame(&hit, ray.dir);
+            let frame = shading_frame(hit, ray.dir);
             // What is shaded here sees the rest of the aft distance beyond the hit, and
             // the distance from the eye to the hit.
             let st_hit = RayState {
@@ -294,13 +294,8 @@ impl Tracer {
             let (plain_entry, plain) = self.world.material_plain(hit.material);
             if let Some(e) = plain_entry {
                 if let Material::Mist(mist) = e.material {
-                    let patterned = super::medium::patterned_mist(
-                        &self.world,
-                        mist,
-                        &hit,
-                        ray.dir,
-                        st.eye_dist,
-                    );
+                    let patterned =
+                        super::medium::patterned_mist(&self.world, mist, hit, ray.dir, st.eye_dist);
                     let mist = patterned.as_ref().unwrap_or(mist);
                     let before = medium.clone();
                     let fixed = self.cross_mist(&mut medium, mist, frame.front());
@@ -311,8 +306,8 @@ impl Tracer {
                 }
             }
             // Patterns, textures and mixtures (patterned.rs); plain hits go on below.
-            let modified = (!plain)
-                .then(|| self.shade_modified(&hit, &frame, st.eye_dist, st, rng, &mut clip));
+            let modified =
+                (!plain).then(|| self.shade_modified(hit, &frame, st.eye_dist, st, rng, &mut clip));
             let mut entry = match modified {
                 Some(_) => None,
                 None => plain_entry,
@@ -330,7 +325,7 @@ impl Tracer {
                     ..st.clone()
                 });
                 let st_here = here.as_ref().unwrap_or(st);
-                match self.shade_entry(e, &hit, &frame, st_here, rng, &mut clip) {
+                match self.shade_entry(e, hit, &frame, st_here, rng, &mut clip) {
                     Outcome::Alternate(i) => {
                         entry = self.world.material_in(e.table, i);
                         outcome = Outcome::Pass;
