@@ -215,31 +215,49 @@ impl Tracer {
         } else {
             f64::INFINITY
         };
+        // Most shadow rays reach their source unobstructed: one any-hit query that skips
+        // the source settles them without building the source's hit. Anything else in the
+        // way (even past the source, within the reach) takes the full walk below. The
+        // polygon the ray leaves is skipped too: spawned off its plane, the ray cannot
+        // meet it (see `Hit::spawn_ray`).
+        let on_top_polygon = hit.kind == crate::scene::PrimType::Polygon
+            && hit.scene == 0
+            && hit.mesh.is_none()
+            && hit.chain.as_slice().len() == 1;
+        let origin = on_top_polygon.then(|| hit.prim());
+        if !world
+            .geometry
+            .occluded_except(&ray, reach, src.prim, origin)
+        {
+            super::counter::count_ray();
+            return Rgb::WHITE;
+        }
         let mut trans = Rgb::WHITE;
         let mut clip = ClipSet::default();
         for _ in 0..MAX_SHADOW_PASSES {
             super::counter::count_ray();
-            let Some(h) = world.geometry.intersect(&ray, reach) else {
+            let found = world.geometry.intersect(&ray, reach);
+            let Some(h) = found.as_ref() else {
                 // Distant: escaped toward it. Local: reached the sample point (grazing).
                 return trans;
             };
-            if src.is_hit_by(&h) {
+            if src.is_hit_by(h) {
                 return trans;
             }
-            let frame = crate::world::shading_frame(&h, ray.dir);
-            let entry = world.material(h.material);
+            let frame = crate::world::shading_frame(h, ray.dir);
+            let (entry, plain) = world.material_plain(h.material);
             let clipped = !clip.0.is_empty()
                 && matches!(h.material, MaterialRef::Scene { scene: 0, index } if clip.contains(index));
             let outcome = match entry.map(|e| e.material) {
                 _ if clipped => Some((Rgb::WHITE, ray.dir)),
-                _ if !world.is_plain(h.material) => self.shadow_modified(&h, &frame, src),
+                _ if !plain => self.shadow_modified(h, &frame, src),
                 Some(Material::Antimatter(a)) => {
                     if let ClipAction::Continue(set) = a.hit(&frame, &clip, false) {
                         clip = set;
                     }
                     Some((Rgb::WHITE, ray.dir))
                 }
-                _ => self.shadow_at(entry, &h, &frame, src),
+                _ => self.shadow_at(entry, h, &frame, src),
             };
             match outcome {
                 None => return Rgb::BLACK,

@@ -256,7 +256,9 @@ impl Tracer {
         let mut segments: Vec<Segment> = Vec::new();
         for _ in 0..MAX_PASSES {
             super::counter::count_ray();
-            let Some(hit) = self.world.geometry.intersect(&ray, aft - travelled) else {
+            // Borrowed, not moved out: a hit is a few hundred bytes.
+            let found = self.world.geometry.intersect(&ray, aft - travelled);
+            let Some(hit) = found.as_ref() else {
                 if aft.is_finite() {
                     // Nothing nearer than the aft plane: black, seen through the medium.
                     self.push_segment(&mut segments, &ray, aft - travelled, &medium);
@@ -269,14 +271,14 @@ impl Tracer {
                 self.push_segment(&mut segments, &ray, f64::INFINITY, &medium);
                 return (self.fold_segments(v, &segments, rng), f64::INFINITY);
             };
-            if is_clipped(&hit, &clip.set) {
+            if is_clipped(hit, &clip.set) {
                 clip.inside += if hit.front { 1 } else { -1 };
                 travelled += hit.t;
                 self.push_segment(&mut segments, &ray, hit.t, &medium);
                 ray = hit.spawn_ray(ray.dir);
                 continue;
             }
-            let frame = shading_frame(&hit, ray.dir);
+            let frame = shading_frame(hit, ray.dir);
             // What is shaded here sees the rest of the aft distance beyond the hit, and
             // the distance from the eye to the hit.
             let st_hit = RayState {
@@ -289,16 +291,11 @@ impl Tracer {
                 ..st.clone()
             };
             let st = &st_hit;
-            let plain_entry = self.world.material(hit.material);
+            let (plain_entry, plain) = self.world.material_plain(hit.material);
             if let Some(e) = plain_entry {
                 if let Material::Mist(mist) = e.material {
-                    let patterned = super::medium::patterned_mist(
-                        &self.world,
-                        mist,
-                        &hit,
-                        ray.dir,
-                        st.eye_dist,
-                    );
+                    let patterned =
+                        super::medium::patterned_mist(&self.world, mist, hit, ray.dir, st.eye_dist);
                     let mist = patterned.as_ref().unwrap_or(mist);
                     let before = medium.clone();
                     let fixed = self.cross_mist(&mut medium, mist, frame.front());
@@ -309,8 +306,8 @@ impl Tracer {
                 }
             }
             // Patterns, textures and mixtures (patterned.rs); plain hits go on below.
-            let modified = (!self.world.is_plain(hit.material))
-                .then(|| self.shade_modified(&hit, &frame, st.eye_dist, st, rng, &mut clip));
+            let modified =
+                (!plain).then(|| self.shade_modified(hit, &frame, st.eye_dist, st, rng, &mut clip));
             let mut entry = match modified {
                 Some(_) => None,
                 None => plain_entry,
@@ -328,7 +325,7 @@ impl Tracer {
                     ..st.clone()
                 });
                 let st_here = here.as_ref().unwrap_or(st);
-                match self.shade_entry(e, &hit, &frame, st_here, rng, &mut clip) {
+                match self.shade_entry(e, hit, &frame, st_here, rng, &mut clip) {
                     Outcome::Alternate(i) => {
                         entry = self.world.material_in(e.table, i);
                         outcome = Outcome::Pass;
@@ -343,7 +340,12 @@ impl Tracer {
             self.push_segment(&mut segments, &ray, hit.t, &medium);
             match outcome {
                 Outcome::Value(v, extra) => {
-                    let v = self.fold_segments(v, &segments, rng);
+                    // No medium travelled (nearly every ray): nothing to fold.
+                    let v = if segments.is_empty() {
+                        v
+                    } else {
+                        self.fold_segments(v, &segments, rng)
+                    };
                     return (v, travelled + hit.t + extra);
                 }
                 Outcome::Pass | Outcome::Alternate(_) => {
