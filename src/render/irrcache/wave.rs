@@ -734,6 +734,14 @@ mod tests {
     use super::*;
     use glam::DVec3;
 
+    /// A rayon pool of `threads` threads.
+    fn thread_pool(threads: usize) -> rayon::ThreadPool {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    }
+
     fn cache() -> IrradianceCache {
         IrradianceCache::new(CacheSettings::new(0.2, 64, DVec3::ZERO, DVec3::splat(10.0)))
     }
@@ -841,10 +849,7 @@ mod tests {
     /// The definition: one thread, units in order (nothing speculative).
     fn reference(items: &[usize], aw: bool) -> Outcome {
         let c = cache();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
+        let pool = thread_pool(1);
         let out = pool.install(|| run_units(Some(&c), items, 4, 8, |&i| work(&c, i, aw)));
         outcome(&c, out)
     }
@@ -891,10 +896,7 @@ mod tests {
         };
         let want = {
             let c = cache();
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(1)
-                .build()
-                .unwrap();
+            let pool = thread_pool(1);
             let out = pool.install(|| {
                 let (out, stats) = schedule(
                     &c,
@@ -910,10 +912,7 @@ mod tests {
         };
         for threads in [1, 2, 3] {
             let c = cache();
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
+            let pool = thread_pool(threads);
             let out = pool.install(|| {
                 run_units(Some(&c), &items, 4, 8, |&i| {
                     slow(i);
@@ -928,10 +927,7 @@ mod tests {
     fn one_thread_never_speculates() {
         let items: Vec<usize> = (0..100).collect();
         let c = cache();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
+        let pool = thread_pool(1);
         let stats = pool.install(|| {
             schedule(
                 &c,
@@ -1000,19 +996,13 @@ mod tests {
 
     #[test]
     fn stages_match_one_call_after_another_on_any_thread_count() {
-        let one = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
+        let one = thread_pool(1);
         let c = cache();
         let want = one.install(|| staged_reference(Some(&c)));
         let want = (want, outcome(&c, Vec::new()));
         assert!(want.1 .1.len() > 5, "records made");
         for threads in [1, 2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
+            let pool = thread_pool(threads);
             let c = cache();
             let got = pool.install(|| staged(Some(&c), Order::InOrder, LOOKAHEAD_WAVES));
             assert_eq!((got, outcome(&c, Vec::new())), want, "{threads} threads");
@@ -1031,10 +1021,7 @@ mod tests {
         let plain = one.install(|| staged_reference(None));
         assert_eq!(plain.iter().map(Vec::len).sum::<usize>(), 271);
         for threads in [1, 2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
+            let pool = thread_pool(threads);
             assert_eq!(
                 pool.install(|| staged(None, Order::InOrder, usize::MAX / 4)),
                 plain
@@ -1080,10 +1067,7 @@ mod tests {
     fn a_panicking_unit_reaches_the_caller_on_any_thread_count() {
         let items: Vec<usize> = (0..200).collect();
         for threads in [1, 2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
+            let pool = thread_pool(threads);
             // Slow units beside the one that panics, so that the caller is waiting for it.
             let c = cache();
             let run = std::panic::AssertUnwindSafe(|| {
