@@ -90,46 +90,30 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
     };
     // Cell (i, j): `first` holds (i,j), (i,j+1), (i+1,j); `second` (i,j+1), (i+1,j+1),
     // (i+1,j), each traversed in that order; zero outside the grid.
+    // Cell (i, j)'s two triangles: the first holds (i,j), (i,j+1), (i+1,j), the second
+    // (i,j+1), (i+1,j+1), (i+1,j), each traversed in that order; zero outside the grid.
     let cells = ns - 1;
-    let first = |i: usize, j: usize| {
-        if i < cells && j < cells {
-            farthest([at(i, j), at(i, j + 1), at(i + 1, j)])
-        } else {
-            0.0
-        }
-    };
-    let second = |i: usize, j: usize| {
-        if i < cells && j < cells {
-            farthest([at(i, j + 1), at(i + 1, j + 1), at(i + 1, j)])
-        } else {
-            0.0
-        }
-    };
-    // Every edge once with the value of the triangle that traverses it forwards minus the
-    // one that traverses it backwards: rows (i,j) -> (i,j+1), columns (i,j) -> (i+1,j),
-    // diagonals (i,j+1) -> (i+1,j).
-    let mut edges: Vec<(usize, usize, f64)> = Vec::with_capacity(3 * n);
-    for i in 0..ns {
-        for j in 0..ns {
-            if j < cells {
-                let above = if i > 0 { second(i - 1, j) } else { 0.0 };
-                edges.push((at(i, j), at(i, j + 1), first(i, j) - above));
-            }
-            if i < cells {
-                let before = if j > 0 { second(i, j - 1) } else { 0.0 };
-                edges.push((at(i, j), at(i + 1, j), before - first(i, j)));
-                if j < cells {
-                    edges.push((at(i, j + 1), at(i + 1, j), first(i, j) - second(i, j)));
-                }
-            }
+    let mut first = vec![0.0; cells * cells];
+    let mut second = vec![0.0; cells * cells];
+    for i in 0..cells {
+        for j in 0..cells {
+            first[i * cells + j] = farthest([at(i, j), at(i, j + 1), at(i + 1, j)]);
+            second[i * cells + j] = farthest([at(i, j + 1), at(i + 1, j + 1), at(i + 1, j)]);
         }
     }
+    let tri = |t: &[f64], i: usize, j: usize| {
+        if i < cells && j < cells {
+            t[i * cells + j]
+        } else {
+            0.0
+        }
+    };
     let (u, v) = basis(mesh.normal);
     let mut hess = [0.0; 3];
     let mut grad = [0.0; 2];
-    for &(a, b, coef) in &edges {
+    let mut add = |a: usize, b: usize, coef: f64| {
         if coef == 0.0 {
-            continue;
+            return;
         }
         let (g, h) = edge_terms(rel[a], rel[b], mesh.normal, u, v);
         for k in 0..3 {
@@ -137,6 +121,28 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
         }
         grad[0] += coef * g[0];
         grad[1] += coef * g[1];
+    };
+    // Every edge once with the value of the triangle that traverses it forwards minus the
+    // one that traverses it backwards: rows (i,j) -> (i,j+1), columns (i,j) -> (i+1,j),
+    // diagonals (i,j+1) -> (i+1,j).
+    for i in 0..ns {
+        for j in 0..ns {
+            if j < cells {
+                let above = if i > 0 { tri(&second, i - 1, j) } else { 0.0 };
+                add(at(i, j), at(i, j + 1), tri(&first, i, j) - above);
+            }
+            if i < cells {
+                let before = if j > 0 { tri(&second, i, j - 1) } else { 0.0 };
+                add(at(i, j), at(i + 1, j), before - tri(&first, i, j));
+                if j < cells {
+                    add(
+                        at(i, j + 1),
+                        at(i + 1, j),
+                        tri(&first, i, j) - tri(&second, i, j),
+                    );
+                }
+            }
+        }
     }
     // (The triangles as listed are traversed clockwise as the point sees them, the
     // orientation of Lambert's sum: the uniform-ceiling test checks the sign.)
