@@ -82,7 +82,20 @@ pub fn hemisphere_strata(n: usize) -> (usize, usize) {
 /// hemisphere. No cell is a sliver: the zenith is a cell's interior, not a pole where all
 /// the divisions of the first ring meet.
 pub fn square_cosine(n: DVec3, i: usize, j: usize, ns: usize, u1: f64, u2: f64) -> DVec3 {
-    let (u, v) = basis(n);
+    square_cosine_in(basis(n), n, i, j, ns, u1, u2)
+}
+
+/// [`square_cosine`] with the tangents `basis(n)` given (a hemisphere's samples share
+/// them).
+pub fn square_cosine_in(
+    (u, v): (DVec3, DVec3),
+    n: DVec3,
+    i: usize,
+    j: usize,
+    ns: usize,
+    u1: f64,
+    u2: f64,
+) -> DVec3 {
     let size = ns as f64;
     let (x, y) =
         crate::source::shape::concentric_disc((j as f64 + u1) / size, (i as f64 + u2) / size);

@@ -37,7 +37,7 @@ use super::trace::{RayState, Tracer};
 use super::tracer::RayTracer;
 use crate::geom::Hit;
 use crate::material::{AmbientLobe, Rgb, FTINY};
-use crate::sampling::{square_cosine, SampleRng};
+use crate::sampling::{basis, square_cosine_in, SampleRng};
 use rand::Rng;
 use std::f64::consts::PI;
 
@@ -229,12 +229,13 @@ impl Tracer {
         };
         let mut distances = vec![f64::INFINITY; n];
         let mut directions = vec![lobe.normal; n];
+        let tangents = basis(lobe.normal);
         for i in 0..ns {
             for j in 0..ns {
                 let Some(scale) = self.admit(st.level + 1, child_weight, rng) else {
                     continue;
                 };
-                let dir = square_cosine(lobe.normal, i, j, ns, rng.gen(), rng.gen());
+                let dir = square_cosine_in(tangents, lobe.normal, i, j, ns, rng.gen(), rng.gen());
                 let child = RayState {
                     level: st.level + 1,
                     weight: child_weight * scale,
