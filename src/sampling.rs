@@ -64,15 +64,19 @@ pub fn uniform_sphere(u1: f64, u2: f64) -> DVec3 {
     DVec3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
-/// The stratification RADIANCE uses for `n` hemisphere samples: `nt` strata in
-/// sin^2(theta) by `np` strata in phi with `np ~ pi * nt`, so cells are near-square.
-pub fn hemisphere_strata(n: usize) -> (usize, usize) {
-    if n == 0 {
-        return (0, 0);
+/// Shirley and Chiu's area-preserving map of the unit square onto the unit disc (the
+/// square's centre goes to the disc's centre).
+pub fn concentric_disc(s: f64, t: f64) -> (f64, f64) {
+    let (a, b) = (2.0 * s - 1.0, 2.0 * t - 1.0);
+    if a == 0.0 && b == 0.0 {
+        return (0.0, 0.0);
     }
-    let nt = ((n as f64 / PI).sqrt() + 0.5).max(1.0) as usize;
-    let np = ((n as f64 / nt as f64) + 0.5).max(1.0) as usize;
-    (nt, np)
+    let (r, phi) = if a.abs() > b.abs() {
+        (a, PI / 4.0 * (b / a))
+    } else {
+        (b, PI / 2.0 - PI / 4.0 * (a / b))
+    };
+    (r * phi.cos(), r * phi.sin())
 }
 
 /// The cosine-weighted direction of division `(i, j)` of an `ns` x `ns` grid, jittered by
@@ -97,24 +101,9 @@ pub fn square_cosine_in(
     u2: f64,
 ) -> DVec3 {
     let size = ns as f64;
-    let (x, y) =
-        crate::source::shape::concentric_disc((j as f64 + u1) / size, (i as f64 + u2) / size);
+    let (x, y) = concentric_disc((j as f64 + u1) / size, (i as f64 + u2) / size);
     let z = (1.0 - x * x - y * y).max(0.0).sqrt();
     (u * x + v * y + n * z).normalize()
-}
-
-/// The cosine-weighted direction of stratum `(i, j)` of an `nt` x `np` grid, jittered by
-/// `(u1, u2)` within the cell.
-pub fn stratified_cosine(
-    n: DVec3,
-    i: usize,
-    j: usize,
-    nt: usize,
-    np: usize,
-    u1: f64,
-    u2: f64,
-) -> DVec3 {
-    cosine_hemisphere(n, (i as f64 + u1) / nt as f64, (j as f64 + u2) / np as f64)
 }
 
 #[cfg(test)]
@@ -159,18 +148,5 @@ mod tests {
             .sum::<f64>()
             / count as f64;
         assert!((mean - 2.0 / 3.0).abs() < 4.0 * 0.0012, "{mean}");
-    }
-
-    #[test]
-    fn strata_cover_the_request() {
-        for n in [1, 2, 10, 64, 512, 1024] {
-            let (nt, np) = hemisphere_strata(n);
-            let got = nt * np;
-            assert!(
-                got as f64 >= 0.7 * n as f64 && got as f64 <= 1.4 * n as f64,
-                "{n}: {nt}x{np}"
-            );
-        }
-        assert_eq!(hemisphere_strata(0), (0, 0));
     }
 }

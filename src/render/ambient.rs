@@ -232,24 +232,12 @@ impl Tracer {
         let tangents = basis(lobe.normal);
         for i in 0..ns {
             for j in 0..ns {
-                let Some(scale) = self.admit(st.level + 1, child_weight, rng) else {
+                let Some((v, length, dir)) =
+                    self.ambient_sample(hit, lobe, st, tangents, (i, j, ns), child_weight, rng)
+                else {
                     continue;
                 };
-                let dir = square_cosine_in(tangents, lobe.normal, i, j, ns, rng.gen(), rng.gen());
-                let child = RayState {
-                    level: st.level + 1,
-                    weight: child_weight * scale,
-                    ambient_depth: st.ambient_depth + 1,
-                    indirect: true,
-                    primary: false,
-                    irradiance: false,
-                    clip: st.clip.clone(),
-                    medium: st.medium.clone(),
-                    aft: f64::INFINITY,
-                    eye_dist: st.eye_dist,
-                };
-                let (v, length) = self.radiance(hit.spawn_ray(dir), &child, rng);
-                strata.values[i * ns + j] = v * scale;
+                strata.values[i * ns + j] = v;
                 distances[i * ns + j] = length;
                 directions[i * ns + j] = dir;
                 taken += 1;
@@ -261,6 +249,40 @@ impl Tracer {
             directions,
             complete: taken == n,
         })
+    }
+}
+
+impl Tracer {
+    /// One sample ray in division `(i, j)` of the `ns` x `ns` grid about `lobe.normal`
+    /// (`tangents` its `basis`), of weight `child_weight`: its value scaled by roulette,
+    /// the distance it travelled and its direction; `None` when the weight limit cuts it.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn ambient_sample(
+        &self,
+        hit: &Hit,
+        lobe: &AmbientLobe,
+        st: &RayState,
+        tangents: (glam::DVec3, glam::DVec3),
+        (i, j, ns): (usize, usize, usize),
+        child_weight: f64,
+        rng: &mut SampleRng,
+    ) -> Option<(Rgb, f64, glam::DVec3)> {
+        let scale = self.admit(st.level + 1, child_weight, rng)?;
+        let dir = square_cosine_in(tangents, lobe.normal, i, j, ns, rng.gen(), rng.gen());
+        let child = RayState {
+            level: st.level + 1,
+            weight: child_weight * scale,
+            ambient_depth: st.ambient_depth + 1,
+            indirect: true,
+            primary: false,
+            irradiance: false,
+            clip: st.clip.clone(),
+            medium: st.medium.clone(),
+            aft: f64::INFINITY,
+            eye_dist: st.eye_dist,
+        };
+        let (v, length) = self.radiance(hit.spawn_ray(dir), &child, rng);
+        Some((v * scale, length, dir))
     }
 }
 

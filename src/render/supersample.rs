@@ -32,7 +32,7 @@
 use super::trace::{RayState, Tracer};
 use crate::geom::Hit;
 use crate::material::{AmbientLobe, Rgb};
-use crate::sampling::{square_cosine, SampleRng};
+use crate::sampling::{basis, SampleRng};
 use rand::Rng;
 
 /// The stratified pass's result, one entry per division of the `ns` x `ns` grid
@@ -62,6 +62,7 @@ impl Tracer {
             return 0;
         }
         let shares = allocate(strata, extra, rng);
+        let tangents = basis(lobe.normal);
         let mut traced = 0;
         for (k, &n) in shares.iter().enumerate() {
             if n == 0 {
@@ -70,52 +71,25 @@ impl Tracer {
             let (i, j) = (k / strata.ns, k % strata.ns);
             let mut sum = strata.values[k];
             for _ in 0..n {
-                sum += self.ambient_sample(hit, lobe, st, strata, i, j, rng);
+                let cell = (i, j, strata.ns);
+                if let Some((v, _, _)) =
+                    self.ambient_sample(hit, lobe, st, tangents, cell, strata.child_weight, rng)
+                {
+                    sum += v;
+                }
             }
             strata.values[k] = sum / (n + 1) as f64;
             traced += n;
         }
         traced
     }
-
-    /// One sample ray in division (`i`, `j`), its value scaled by roulette.
-    #[allow(clippy::too_many_arguments)]
-    fn ambient_sample(
-        &self,
-        hit: &Hit,
-        lobe: &AmbientLobe,
-        st: &RayState,
-        strata: &Strata,
-        i: usize,
-        j: usize,
-        rng: &mut SampleRng,
-    ) -> Rgb {
-        let Some(scale) = self.admit(st.level + 1, strata.child_weight, rng) else {
-            return Rgb::BLACK;
-        };
-        let dir = square_cosine(lobe.normal, i, j, strata.ns, rng.gen(), rng.gen());
-        let child = RayState {
-            level: st.level + 1,
-            weight: strata.child_weight * scale,
-            ambient_depth: st.ambient_depth + 1,
-            indirect: true,
-            primary: false,
-            irradiance: false,
-            clip: st.clip.clone(),
-            medium: st.medium.clone(),
-            aft: f64::INFINITY,
-            eye_dist: st.eye_dist,
-        };
-        let (v, _) = self.radiance(hit.spawn_ray(dir), &child, rng);
-        v * scale
-    }
 }
 
 /// The count at or below which RADIANCE does not super-sample.
-pub(crate) const MIN_SUPER_SAMPLES: usize = 8;
+const MIN_SUPER_SAMPLES: usize = 8;
 
 /// The division count at or below which RADIANCE does not super-sample (7 x 7).
-pub(crate) const MIN_DIVISIONS: usize = 49;
+const MIN_DIVISIONS: usize = 49;
 
 /// Division `k`'s score (see the module docs): the relative squared differences from its
 /// neighbours in the `ns` x `ns` grid, scaled to eight neighbours.

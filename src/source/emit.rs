@@ -7,10 +7,11 @@
 //! toward the scene: their flux is what crosses that disc. (mkpmap's photons come from
 //! `photon::emission`, which partitions sources and follows their patterns.)
 
-use super::shape::{concentric_disc, cone_direction, mean_cosine_in_cone, SourceShape};
+use super::shape::{cone_direction, mean_cosine_in_cone, SourceShape};
 use super::LightSource;
 use crate::accel::Aabb;
 use crate::material::Rgb;
+use crate::sampling::concentric_disc;
 use glam::DVec3;
 use std::f64::consts::PI;
 

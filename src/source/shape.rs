@@ -13,6 +13,7 @@
 //! angle; distant sources over their cone, cut by `-ds` as an angle.
 
 use crate::geom::Polygon;
+use crate::sampling::concentric_disc;
 use glam::DVec3;
 use rand::Rng;
 use std::f64::consts::PI;
@@ -360,21 +361,6 @@ pub fn divisions(size: f64, dist: f64, ds: f64) -> usize {
     } else {
         MAX_DIVISIONS
     }
-}
-
-/// Shirley and Chiu's area-preserving map of the unit square onto the unit disc (the
-/// square's centre goes to the disc's centre).
-pub fn concentric_disc(s: f64, t: f64) -> (f64, f64) {
-    let (a, b) = (2.0 * s - 1.0, 2.0 * t - 1.0);
-    if a == 0.0 && b == 0.0 {
-        return (0.0, 0.0);
-    }
-    let (r, phi) = if a.abs() > b.abs() {
-        (a, PI / 4.0 * (b / a))
-    } else {
-        (b, PI / 2.0 - PI / 4.0 * (a / b))
-    };
-    (r * phi.cos(), r * phi.sin())
 }
 
 /// Mean of max(0, d . normal) over directions d uniform in the cone about unit `axis` with
