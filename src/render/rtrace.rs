@@ -6,8 +6,9 @@
 //! ASCII (`%e` and a tab per value, a newline per ray), binary float/double, or 4-byte RGBE
 //! (`-fc`, value only). Rays are gathered into chunks of bounded size, each traced in
 //! parallel as one stage of [`run_stages`] while the next is read, so memory stays bounded
-//! and output order is the input order whatever the thread count. A zero direction writes an empty record and (as RADIANCE does) flushes the
-//! output if anything was written since the last flush; `-x`/`-y` set the flush interval
+//! and output order is the input order whatever the thread count. A zero direction writes
+//! an empty record and (as RADIANCE does) flushes the output if anything was written since
+//! the last flush; `-x`/`-y` set the flush interval
 //! and the number of records to read. A flush writes the rays read so far at once, so a
 //! program feeding rays one at a time with `-x 1` (or zero directions) gets each answer
 //! before it sends the next.
