@@ -46,10 +46,20 @@ impl Renderer {
             .irradiance_cache()
             .map(|c| {
                 let s = c.stats();
-                vec![format!(
+                let w = radphoton::render::irrcache::wave_stats();
+                let mut lines = vec![format!(
                     "irradiance cache: {} records ({} loaded, {} computed), {} interpolations",
                     s.records, s.loaded, s.created, s.interpolated
-                )]
+                )];
+                // Threads started units ahead of their wave: how many, and how many
+                // were rerun (their first run's work spent for nothing).
+                if w.speculative > 0 {
+                    lines.push(format!(
+                        "cache waves: {} units, {} started early, {} rerun",
+                        w.units, w.speculative, w.reruns
+                    ));
+                }
+                lines
             })
             .unwrap_or_default()
     }
