@@ -223,14 +223,14 @@ impl IrradianceCache {
     /// The interpolated value at `position` (unit `normal`) for a ray of ambient depth
     /// `level` and `weight`, or `None` when no record is valid there.
     pub fn lookup(&self, position: DVec3, normal: DVec3, level: i32, weight: f64) -> Option<Rgb> {
-        let q = Query {
+        let q = Query::new(
             position,
             normal,
             level,
             weight,
-            accuracy: self.settings.accuracy,
-            min_radius: self.settings.min_radius,
-        };
+            self.settings.accuracy,
+            self.settings.min_radius,
+        );
         let global = self.read();
         let mut sum = global.sum(&q, true);
         // Inside a unit: its own records, its lookup log and counters (see `wave`).

@@ -43,25 +43,60 @@ pub struct Query {
     pub position: DVec3,
     pub normal: DVec3,
     pub level: i32,
-    pub weight: f64,
-    /// `-aa`.
-    pub accuracy: f64,
+    /// The ray weight and `-aa` are set once, by [`Query::new`], with the angle limit
+    /// they make.
+    weight: f64,
+    accuracy: f64,
     /// The minimum radius (`-ar`): the behind test's tolerance scales with it.
     pub min_radius: f64,
+    /// [`Query::max_angle`], computed once: every record a lookup weighs needs it.
+    max_angle: f64,
 }
 
 impl Query {
+    pub fn new(
+        position: DVec3,
+        normal: DVec3,
+        level: i32,
+        weight: f64,
+        accuracy: f64,
+        min_radius: f64,
+    ) -> Query {
+        Query {
+            position,
+            normal,
+            level,
+            weight,
+            accuracy,
+            min_radius,
+            max_angle: max_angle(accuracy, weight),
+        }
+    }
+
     /// Largest angle between a record's normal and the query's (radians): 10 degrees
     /// plus `-aa`, opened towards 90 degrees for light rays (RADIANCE's rule).
     pub fn max_angle(&self) -> f64 {
-        let a = 10f64.to_radians() + self.accuracy;
-        if self.weight < 0.6 {
-            (a - 0.5 * PI) * self.weight.max(0.0).powf(0.13) + 0.5 * PI
-        } else {
-            a
-        }
+        self.max_angle
+    }
+
+    pub fn accuracy(&self) -> f64 {
+        self.accuracy
     }
 }
+
+fn max_angle(accuracy: f64, weight: f64) -> f64 {
+    let a = 10f64.to_radians() + accuracy;
+    if weight < 0.6 {
+        (a - 0.5 * PI) * weight.max(0.0).powf(0.13) + 0.5 * PI
+    } else {
+        a
+    }
+}
+
+/// Relative slack of the distance pre-test in [`Record::weight_at`]: far above the
+/// rounding of the exact test, far below anything that would let it pass a record the
+/// exact test would reject.
+const PRETEST_SLACK: f64 = 1e-6;
 
 impl Record {
     /// The `v` tangent, along the larger radius.
@@ -82,6 +117,14 @@ impl Record {
         if self.level > q.level || (self.level == q.level && self.weight < 0.9 * q.weight) {
             return None;
         }
+        let delta = q.position - self.position;
+        // Most records a lookup meets are too far: the elliptical distance below is at
+        // least |delta| / the larger radius (u, v and the normal are orthonormal), so
+        // this rejects only records the exact test would, and costs a fraction of it.
+        let far = self.radii[0].max(self.radii[1]) * q.accuracy;
+        if delta.length_squared() > far * far * (1.0 + PRETEST_SLACK) {
+            return None;
+        }
         let cos = self.normal.dot(q.normal);
         if cos <= 0.0 {
             return None;
@@ -93,7 +136,6 @@ impl Record {
         }
         // Behind test: a record lying in front of the query point (along its normal)
         // sees a different neighbourhood, e.g. across an inside corner.
-        let delta = q.position - self.position;
         let ahead = delta.dot(self.normal);
         if ahead < -q.min_radius * q.accuracy - 0.001 {
             return None;
@@ -152,14 +194,7 @@ mod tests {
     }
 
     fn query(p: DVec3, n: DVec3) -> Query {
-        Query {
-            position: p,
-            normal: n,
-            level: 0,
-            weight: 1.0,
-            accuracy: 0.2,
-            min_radius: 0.01,
-        }
+        Query::new(p, n, 0, 1.0, 0.2, 0.01)
     }
 
     fn at(x: f64, y: f64) -> Option<f64> {
@@ -194,9 +229,7 @@ mod tests {
         assert!((w - (1.0 - angle / limit)).abs() < 1e-12);
         assert!(r.weight_at(&query(DVec3::ZERO, -DVec3::Z)).is_none());
         // Light rays accept wider angles.
-        let mut q = query(DVec3::ZERO, tilt(25.0));
-        q.weight = 0.1;
-        q.level = 1;
+        let q = Query::new(DVec3::ZERO, tilt(25.0), 1, 0.1, 0.2, 0.01);
         assert!(q.max_angle() > 30f64.to_radians());
         assert!(r.weight_at(&q).is_some());
     }

@@ -24,11 +24,49 @@ pub struct Store {
     log_count: u64,
 }
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 struct Node {
     /// Index of the first of 8 consecutive children.
     kids: Option<u32>,
-    items: Vec<u32>,
+    /// Bit `i`: child `i` has records in its subtree (most of the eight made for one
+    /// deep record stay empty, and a lookup does not even look at those).
+    live_kids: u8,
+    /// The box of every point at which a record of this node or below it can be valid
+    /// (each record's position grown by its reach, a little more for rounding): a lookup
+    /// outside it skips the whole subtree. Tighter than the node's own box grown by its
+    /// size, and empty (min > max) for the children made for a sibling's record.
+    valid_min: DVec3,
+    valid_max: DVec3,
+    items: Vec<Item>,
+}
+
+/// A record as its node lists it: what rejects most records a lookup meets, kept beside
+/// the node so that a lookup reads the whole record only for those that pass.
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    id: u32,
+    level: i32,
+    position: DVec3,
+    /// Square of the distance beyond which the record is never valid (its pre-test).
+    far2: f64,
+}
+
+impl Default for Node {
+    fn default() -> Self {
+        Node {
+            kids: None,
+            live_kids: 0,
+            valid_min: DVec3::splat(f64::INFINITY),
+            valid_max: DVec3::splat(f64::NEG_INFINITY),
+            items: Vec::new(),
+        }
+    }
+}
+
+impl Node {
+    fn may_serve(&self, p: DVec3) -> bool {
+        p.cmpge(self.valid_min).all() && p.cmple(self.valid_max).all()
+    }
 }
 
 /// A weighted sum of extrapolated record values.
@@ -93,9 +131,22 @@ impl Store {
             self.log_count += 1;
         }
         let pos = record.position;
+        // Where the record can be valid: within `accuracy` times its larger radius (see
+        // `Record::weight_at`'s pre-test), with the pre-test's slack and then some.
+        let far = record.radii[0].max(record.radii[1]) * self.accuracy * (1.0 + 1e-5);
+        let (lo, hi) = (pos - DVec3::splat(far), pos + DVec3::splat(far));
+        let item = Item {
+            id,
+            level: record.level,
+            position: pos,
+            far2: far * far,
+        };
         self.records.push(record);
         let (mut node, mut c0, mut s) = (0usize, self.origin, self.size);
         for _ in 0..MAX_DEPTH {
+            let n = &mut self.nodes[node];
+            n.valid_min = n.valid_min.min(lo);
+            n.valid_max = n.valid_max.max(hi);
             let half = s * 0.5;
             if half < reach {
                 break;
@@ -116,27 +167,41 @@ impl Store {
                     branch |= 1 << axis;
                 }
             }
+            self.nodes[node].live_kids |= 1 << branch;
             node = kids + branch;
             s = half;
         }
         // Appended, never moved: the terms of older records keep their order in `sum`,
         // which speculative waves rely on (see `wave`).
-        self.nodes[node].items.push(id);
+        let n = &mut self.nodes[node];
+        n.valid_min = n.valid_min.min(lo);
+        n.valid_max = n.valid_max.max(hi);
+        n.items.push(item);
     }
 
     /// The weighted sum of the records valid at `q` (with or without their gradients).
     /// Only records whose `weight_at(q)` is `Some` add a term (`wave` validates
     /// speculative units by that test).
     pub fn sum(&self, q: &Query, with_gradients: bool) -> Sum {
+        // The bounds and items' reach are the store's accuracy's.
+        debug_assert!(q.accuracy() <= self.accuracy, "a lookup at a looser -aa");
         let mut sum = Sum::default();
-        self.visit(0, self.origin, self.size, q, with_gradients, &mut sum);
+        if self.nodes[0].may_serve(q.position) {
+            self.visit(0, q, with_gradients, &mut sum);
+        }
         sum
     }
 
-    fn visit(&self, node: usize, c0: DVec3, s: f64, q: &Query, grad: bool, sum: &mut Sum) {
+    /// Adds the terms of `node`'s records (the node may serve the point) and then of its
+    /// children's, in child order; a subtree that cannot serve the point is skipped: it
+    /// would add no term.
+    fn visit(&self, node: usize, q: &Query, grad: bool, sum: &mut Sum) {
         let n = &self.nodes[node];
-        for &id in &n.items {
-            let r = &self.records[id as usize];
+        for item in &n.items {
+            if item.level > q.level || item.far2 < (q.position - item.position).length_squared() {
+                continue;
+            }
+            let r = &self.records[item.id as usize];
             let Some(w) = r.weight_at(q) else {
                 continue;
             };
@@ -145,25 +210,15 @@ impl Store {
                 sum.weight += w;
             }
         }
-        let Some(kids) = n.kids else {
-            return;
-        };
-        let half = s * 0.5;
-        let p = q.position;
-        for i in 0..8 {
-            let mut ck0 = c0;
-            let mut inside = true;
-            for axis in 0..3 {
-                if i & (1 << axis) != 0 {
-                    ck0[axis] += half;
+        if let Some(kids) = n.kids {
+            let mut live = n.live_kids;
+            while live != 0 {
+                let i = live.trailing_zeros() as usize;
+                live &= live - 1;
+                let kid = kids as usize + i;
+                if self.nodes[kid].may_serve(q.position) {
+                    self.visit(kid, q, grad, sum);
                 }
-                if p[axis] < ck0[axis] - half || p[axis] > ck0[axis] + 2.0 * half {
-                    inside = false;
-                    break;
-                }
-            }
-            if inside {
-                self.visit(kids as usize + i, ck0, half, q, grad, sum);
             }
         }
     }
@@ -197,14 +252,14 @@ mod tests {
             store.insert(rec(p, 0.05 + rng.gen::<f64>() * 3.0));
         }
         for _ in 0..200 {
-            let q = Query {
-                position: DVec3::new(rng.gen::<f64>() * 10.0, rng.gen::<f64>() * 10.0, 1.0),
-                normal: DVec3::Z,
-                level: 0,
-                weight: 1.0,
-                accuracy: 0.2,
-                min_radius: 0.01,
-            };
+            let q = Query::new(
+                DVec3::new(rng.gen::<f64>() * 10.0, rng.gen::<f64>() * 10.0, 1.0),
+                DVec3::Z,
+                0,
+                1.0,
+                0.2,
+                0.01,
+            );
             let tree = store.sum(&q, true);
             let (mut v, mut w) = (0.0, 0.0);
             for r in store.records() {

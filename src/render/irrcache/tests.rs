@@ -149,14 +149,14 @@ fn gradients_interpolate_a_linearly_lit_plane_better() {
     let (mut with, mut without, mut n) = (0.0, 0.0, 0);
     for k in 0..50 {
         let x = -1.0 + 2.0 * k as f64 / 49.0;
-        let q = Query {
-            position: DVec3::new(x, 0.05, 0.0),
-            normal: DVec3::Z,
-            level: 0,
-            weight: 1.0,
-            accuracy: s.accuracy,
-            min_radius: s.min_radius,
-        };
+        let q = Query::new(
+            DVec3::new(x, 0.05, 0.0),
+            DVec3::Z,
+            0,
+            1.0,
+            s.accuracy,
+            s.min_radius,
+        );
         let truth = a + b * x;
         let g = store.sum(&q, true);
         let p = store.sum(&q, false);
@@ -309,14 +309,14 @@ fn anisotropic_records_bound_the_interpolation_error_of_a_curved_field() {
     for k in 0..200 {
         let x = -1.5 + 3.0 * ((k * 37) % 200) as f64 / 199.0;
         let y = -1.5 + 3.0 * ((k * 91) % 200) as f64 / 199.0;
-        let q = Query {
-            position: DVec3::new(x, y, 0.0),
-            normal: DVec3::Z,
-            level: 0,
-            weight: 1.0,
-            accuracy: s.accuracy,
-            min_radius: s.min_radius,
-        };
+        let q = Query::new(
+            DVec3::new(x, y, 0.0),
+            DVec3::Z,
+            0,
+            1.0,
+            s.accuracy,
+            s.min_radius,
+        );
         let sum = store.sum(&q, true);
         assert!(sum.weight > 0.0, "covered at ({x}, {y})");
         worst = worst.max((sum.value.avg() / sum.weight - f(x)).abs());

@@ -762,14 +762,7 @@ mod tests {
     }
 
     fn query(p: DVec3) -> Query {
-        Query {
-            position: p,
-            normal: DVec3::Z,
-            level: 0,
-            weight: 1.0,
-            accuracy: 0.2,
-            min_radius: 0.1,
-        }
+        Query::new(p, DVec3::Z, 0, 1.0, 0.2, 0.1)
     }
 
     #[test]
