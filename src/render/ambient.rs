@@ -29,6 +29,7 @@
 //!
 //! Ambient super-sampling (`-as`) is in `supersample.rs`.
 
+use super::counter::{add_rays, count_rays};
 use super::irrcache::{
     estimate, mesh_terms, Hemisphere, IrradianceCache, Record, SampleMesh, AVERAGE_REFLECTANCE,
 };
@@ -37,8 +38,9 @@ use super::trace::{RayState, Tracer};
 use super::tracer::RayTracer;
 use crate::geom::Hit;
 use crate::material::{AmbientLobe, Rgb, FTINY};
-use crate::sampling::{basis, square_cosine_in, SampleRng};
+use crate::sampling::{basis, square_cosine_in, stream, SampleRng};
 use rand::Rng;
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 impl Tracer {
@@ -230,11 +232,37 @@ impl Tracer {
         let mut distances = vec![f64::INFINITY; n];
         let mut directions = vec![lobe.normal; n];
         let tangents = basis(lobe.normal);
-        for i in 0..ns {
-            for j in 0..ns {
-                let Some((v, length, dir)) =
-                    self.ambient_sample(hit, lobe, st, tangents, (i, j, ns), child_weight, rng)
-                else {
+        // Each division draws from its own stream, so the rows may be traced in any order
+        // and on any thread with the same result.
+        let seed: u64 = rng.gen();
+        let row = |i: usize| {
+            count_rays(|| {
+                (0..ns)
+                    .map(|j| {
+                        let mut rng = stream(seed, HEMISPHERE_DOMAIN, (i * ns + j) as u64);
+                        self.ambient_sample(
+                            hit,
+                            lobe,
+                            st,
+                            tangents,
+                            (i, j, ns),
+                            child_weight,
+                            &mut rng,
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            })
+        };
+        let rows: Vec<_> = if n >= MIN_PARALLEL_DIVISIONS && self.samples_are_independent(st) {
+            (0..ns).into_par_iter().map(row).collect()
+        } else {
+            (0..ns).map(row).collect()
+        };
+        let mut rays = 0;
+        for (i, (samples, traced)) in rows.into_iter().enumerate() {
+            rays += traced;
+            for (j, sample) in samples.into_iter().enumerate() {
+                let Some((v, length, dir)) = sample else {
                     continue;
                 };
                 strata.values[i * ns + j] = v;
@@ -243,6 +271,7 @@ impl Tracer {
                 taken += 1;
             }
         }
+        add_rays(rays);
         (taken > 0).then_some(HemispherePass {
             strata,
             distances,
@@ -253,6 +282,19 @@ impl Tracer {
 }
 
 impl Tracer {
+    /// Whether the sample rays of a hemisphere at `st` can be traced side by side: no
+    /// irradiance cache, or one their hits cannot reach (they end beyond `-ab`, or at the
+    /// global photon map's lookups) and `-aw` does not read.
+    pub(super) fn samples_are_independent(&self, st: &RayState) -> bool {
+        let a = &self.params().ambient;
+        if self.irradiance_cache().is_none() {
+            return true;
+        }
+        let beyond =
+            st.ambient_depth + 1 >= a.bounces || self.photon_maps().is_some_and(|m| m.has_global());
+        beyond && a.value_weight <= 0
+    }
+
     /// One sample ray in division `(i, j)` of the `ns` x `ns` grid about `lobe.normal`
     /// (`tangents` its `basis`), of weight `child_weight`: its value scaled by roulette,
     /// the distance it travelled and its direction; `None` when the weight limit cuts it.
@@ -294,6 +336,12 @@ struct HemispherePass {
     /// Every division was sampled (none cut by the weight limit).
     complete: bool,
 }
+
+/// Sample-stream domain of the hemisphere's divisions.
+const HEMISPHERE_DOMAIN: u64 = 0x6865_6d69;
+
+/// Fewest divisions worth tracing in parallel (below it, a row is a few rays).
+const MIN_PARALLEL_DIVISIONS: usize = 16;
 
 /// Fewest divisions along a side of a cached value's grid (RADIANCE's `MINADIV`: a record
 /// serves many rays, so it must not be one of a few samples).

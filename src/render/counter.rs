@@ -24,6 +24,12 @@ pub(crate) fn count_ray() {
     RAYS.with(|c| c.set(c.get() + 1));
 }
 
+/// Counts `n` rays traced for this thread's scope elsewhere (by work it ran in parallel
+/// and counted in scopes of its own).
+pub(crate) fn add_rays(n: u64) {
+    RAYS.with(|c| c.set(c.get() + n));
+}
+
 /// Runs `work` and returns its result with the number of rays it traced on this thread.
 /// The count of an enclosing scope does not include them.
 pub fn count_rays<T>(work: impl FnOnce() -> T) -> (T, u64) {

@@ -29,11 +29,13 @@
 //! disc overhead came out 17 % low with 6 x 19 divisions; RADIANCE's 11 x 11 squares and
 //! ours now, under 1 %).
 
+use super::counter::{add_rays, count_rays};
 use super::trace::{RayState, Tracer};
 use crate::geom::Hit;
 use crate::material::{AmbientLobe, Rgb};
-use crate::sampling::{basis, SampleRng};
+use crate::sampling::{basis, stream, SampleRng};
 use rand::Rng;
+use rayon::prelude::*;
 
 /// The stratified pass's result, one entry per division of the `ns` x `ns` grid
 /// (row-major: `i * ns + j`).
@@ -63,27 +65,56 @@ impl Tracer {
         }
         let shares = allocate(strata, extra, rng);
         let tangents = basis(lobe.normal);
-        let mut traced = 0;
-        for (k, &n) in shares.iter().enumerate() {
-            if n == 0 {
-                continue;
-            }
-            let (i, j) = (k / strata.ns, k % strata.ns);
-            let mut sum = strata.values[k];
-            for _ in 0..n {
-                let cell = (i, j, strata.ns);
-                if let Some((v, _, _)) =
-                    self.ambient_sample(hit, lobe, st, tangents, cell, strata.child_weight, rng)
-                {
-                    sum += v;
+        // As in the stratified pass: a stream per division, so the divisions may be
+        // sampled side by side.
+        let seed: u64 = rng.gen();
+        let ns = strata.ns;
+        let cells: Vec<(usize, usize)> = (shares.iter().copied().enumerate())
+            .filter(|&(_, n)| n > 0)
+            .collect();
+        let resample = |&(k, n): &(usize, usize)| {
+            count_rays(|| {
+                let mut rng = stream(seed, SUPER_SAMPLE_DOMAIN, k as u64);
+                let mut sum = strata.values[k];
+                for _ in 0..n {
+                    let cell = (k / ns, k % ns, ns);
+                    if let Some((v, _, _)) = self.ambient_sample(
+                        hit,
+                        lobe,
+                        st,
+                        tangents,
+                        cell,
+                        strata.child_weight,
+                        &mut rng,
+                    ) {
+                        sum += v;
+                    }
                 }
-            }
-            strata.values[k] = sum / (n + 1) as f64;
-            traced += n;
+                sum / (n + 1) as f64
+            })
+        };
+        let values: Vec<(Rgb, u64)> = if self.samples_are_independent(st) {
+            cells.par_iter().map(resample).collect()
+        } else {
+            cells.iter().map(resample).collect()
+        };
+        let mut rays = 0;
+        for (&(k, _), (v, traced)) in cells.iter().zip(values) {
+            strata.values[k] = v;
+            rays += traced;
         }
-        traced
+        add_rays(rays);
+        extra_traced(&cells)
     }
 }
+
+/// Samples the shares asked for.
+fn extra_traced(cells: &[(usize, usize)]) -> usize {
+    cells.iter().map(|&(_, n)| n).sum()
+}
+
+/// Sample-stream domain of the super-samples.
+const SUPER_SAMPLE_DOMAIN: u64 = 0x7375_7065;
 
 /// The count at or below which RADIANCE does not super-sample.
 const MIN_SUPER_SAMPLES: usize = 8;
