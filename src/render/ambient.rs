@@ -223,7 +223,6 @@ impl Tracer {
         rng: &mut SampleRng,
     ) -> Option<HemispherePass> {
         let n = ns * ns;
-        let mut taken = 0usize;
         let mut strata = Strata {
             ns,
             values: vec![Rgb::BLACK; n],
@@ -233,44 +232,47 @@ impl Tracer {
         let mut directions = vec![lobe.normal; n];
         let tangents = basis(lobe.normal);
         // Each division draws from its own stream, so the rows may be traced in any order
-        // and on any thread with the same result.
+        // and on any thread with the same result. A row fills its slices of the outputs
+        // and returns the samples it took and the rays it traced.
         let seed: u64 = rng.gen();
-        let row = |i: usize| {
+        let row = |(i, ((values, distances), directions)): (
+            usize,
+            ((&mut [Rgb], &mut [f64]), &mut [glam::DVec3]),
+        )| {
             count_rays(|| {
-                (0..ns)
-                    .map(|j| {
-                        let mut rng = stream(seed, HEMISPHERE_DOMAIN, (i * ns + j) as u64);
-                        self.ambient_sample(
-                            hit,
-                            lobe,
-                            st,
-                            tangents,
-                            (i, j, ns),
-                            child_weight,
-                            &mut rng,
-                        )
-                    })
-                    .collect::<Vec<_>>()
+                let mut taken = 0usize;
+                for j in 0..ns {
+                    let mut rng = stream(seed, HEMISPHERE_DOMAIN, (i * ns + j) as u64);
+                    let cell = (i, j, ns);
+                    if let Some((v, length, dir)) =
+                        self.ambient_sample(hit, lobe, st, tangents, cell, child_weight, &mut rng)
+                    {
+                        (values[j], distances[j], directions[j]) = (v, length, dir);
+                        taken += 1;
+                    }
+                }
+                taken
             })
         };
-        let rows: Vec<_> = if n >= MIN_PARALLEL_DIVISIONS && self.samples_are_independent(st) {
-            (0..ns).into_par_iter().map(row).collect()
+        let (taken_rays, parallel) = (
+            |(t, r): (usize, u64), (t2, r2): (usize, u64)| (t + t2, r + r2),
+            n >= MIN_PARALLEL_DIVISIONS && self.samples_are_independent(st),
+        );
+        let (taken, rays) = if parallel {
+            (strata.values.par_chunks_mut(ns))
+                .zip(distances.par_chunks_mut(ns))
+                .zip(directions.par_chunks_mut(ns))
+                .enumerate()
+                .map(row)
+                .reduce(|| (0, 0), taken_rays)
         } else {
-            (0..ns).map(row).collect()
+            (strata.values.chunks_mut(ns))
+                .zip(distances.chunks_mut(ns))
+                .zip(directions.chunks_mut(ns))
+                .enumerate()
+                .map(row)
+                .fold((0, 0), taken_rays)
         };
-        let mut rays = 0;
-        for (i, (samples, traced)) in rows.into_iter().enumerate() {
-            rays += traced;
-            for (j, sample) in samples.into_iter().enumerate() {
-                let Some((v, length, dir)) = sample else {
-                    continue;
-                };
-                strata.values[i * ns + j] = v;
-                distances[i * ns + j] = length;
-                directions[i * ns + j] = dir;
-                taken += 1;
-            }
-        }
         add_rays(rays);
         (taken > 0).then_some(HemispherePass {
             strata,

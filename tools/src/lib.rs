@@ -13,9 +13,3 @@ pub mod render_setup;
 pub mod report;
 pub mod skytime;
 pub mod sun;
-
-/// Every program allocates through mimalloc: the renderers' threads allocate and free
-/// small buffers per ray and per hemisphere, which glibc's allocator serialises across
-/// threads (its arenas' locks and consolidation showed as 3 % of a two-thread rpict).
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
