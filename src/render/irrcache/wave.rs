@@ -67,6 +67,10 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 /// is rerun more often (measured in docs/irrcache.md, "Speculative waves").
 pub const LOOKAHEAD_WAVES: usize = 3;
 
+/// How long the caller sleeps, at most, before it looks for pool work again while it
+/// waits for a unit (a hemisphere's rows take tens of microseconds each).
+const CALLER_POLL: std::time::Duration = std::time::Duration::from_micros(200);
+
 /// A running unit's private state.
 pub(super) struct UnitScope {
     cache_id: u64,
@@ -338,6 +342,9 @@ struct State<I, T> {
     workers: usize,
     /// A unit panicked (it will never finish): the caller stops waiting for it.
     panicked: bool,
+    /// The caller waits on `changed`: only then does a finished unit signal it (a
+    /// signal is a system call, and most units finish with nobody waiting).
+    caller_waits: bool,
     stats: WaveStats,
 }
 
@@ -453,6 +460,7 @@ where
             stages: VecDeque::new(),
             workers: 1,
             panicked: false,
+            caller_waits: false,
             stats: WaveStats::default(),
         }),
         changed: Condvar::new(),
@@ -519,7 +527,27 @@ where
             if st.panicked {
                 return; // the scope passes the worker's panic on
             }
-            drop(self.changed.wait(st).unwrap_or_else(|e| e.into_inner()));
+            // Nothing to run or hand back: help with other work of the pool first (the
+            // rows of a unit's hemisphere, traced in parallel), else sleep until a unit
+            // finishes, waking now and then to look for such work again.
+            drop(st);
+            if rayon::yield_now() == Some(rayon::Yield::Executed) {
+                continue;
+            }
+            let mut st = self.lock();
+            // (A unit may have finished meanwhile, with nobody waiting to be told.)
+            let stage_done = |st: &State<I, T>| {
+                (st.stages.front()).is_none_or(|s| st.committed >= s.first_wave + s.waves)
+            };
+            if self.has_work(&st) || st.panicked || stage_done(&st) {
+                continue;
+            }
+            st.caller_waits = true;
+            let (mut st, _) = self
+                .changed
+                .wait_timeout(st, CALLER_POLL)
+                .unwrap_or_else(|e| e.into_inner());
+            st.caller_waits = false;
         }
     }
 
@@ -619,7 +647,9 @@ where
             });
         }
         self.advance(&mut st);
-        self.changed.notify_all();
+        if st.caller_waits {
+            self.changed.notify_all();
+        }
         st
     }
 
