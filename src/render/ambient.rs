@@ -31,7 +31,8 @@
 
 use super::counter::{add_rays, count_rays};
 use super::irrcache::{
-    estimate, mesh_terms, Hemisphere, IrradianceCache, Record, SampleMesh, AVERAGE_REFLECTANCE,
+    estimate, mesh_terms, Hemisphere, IrradianceCache, Made, MadeKey, Record, SampleMesh,
+    AVERAGE_REFLECTANCE,
 };
 use super::supersample::Strata;
 use super::trace::{RayState, Tracer};
@@ -126,6 +127,63 @@ impl Tracer {
         // record (it serves many rays, so it must not be one of a few samples).
         let ns =
             (((a.divisions as f64 * record_weight).sqrt() + 0.5) as usize).max(MIN_CACHED_SIDE);
+        // A value whose rays cannot reach the cache is the same function of this key in
+        // a unit's first attempt and in its rerun (irrcache's `replay`): a rerun pixel
+        // starts its stream afresh, so it arrives with the same stream state until some
+        // lookup goes otherwise.
+        let independent = self.samples_are_independent(st);
+        let key = independent.then(|| MadeKey {
+            position: hit.point,
+            normal: lobe.normal,
+            ambient_depth: st.ambient_depth,
+            level: st.level,
+            weight: st.weight,
+            rng: rng.clone(),
+        });
+        if let Some(made) = key.as_ref().and_then(|k| cache.take_made(k)) {
+            *rng = made.rng_after;
+            add_rays(made.rays);
+            if let Some(r) = made.record {
+                cache.insert(r);
+            }
+            return made.value;
+        }
+        let (computed, rays) =
+            count_rays(|| self.compute_record(cache, hit, lobe, st, ns, record_weight, rng));
+        add_rays(rays);
+        let (value, record) = match computed {
+            Some((v, r)) => (Some(v), r),
+            None => (None, None),
+        };
+        if let Some(r) = &record {
+            cache.insert(r.clone());
+        }
+        if let Some(key) = key.filter(|_| cache.keeps_made()) {
+            cache.keep_made(Made {
+                key,
+                value,
+                record,
+                rng_after: rng.clone(),
+                rays,
+            });
+        }
+        value
+    }
+
+    /// The hemisphere of a new record with `ns` x `ns` divisions: its value, and the
+    /// record when one can be made; `None` when every sample was cut.
+    #[allow(clippy::too_many_arguments)]
+    fn compute_record(
+        &self,
+        cache: &IrradianceCache,
+        hit: &Hit,
+        lobe: &AmbientLobe,
+        st: &RayState,
+        ns: usize,
+        record_weight: f64,
+        rng: &mut SampleRng,
+    ) -> Option<(Rgb, Option<Record>)> {
+        let a = &self.params().ambient;
         let child_weight = st.weight * AVERAGE_REFLECTANCE;
         let mut pass = self.hemisphere_pass(hit, lobe, st, ns, child_weight, rng)?;
         let extra = (a.super_samples.max(0) as f64 * record_weight + 0.5) as usize;
@@ -137,6 +195,7 @@ impl Tracer {
         });
         // As RADIANCE, only a complete hemisphere makes a record (its mesh needs every
         // hit point).
+        let mut record = None;
         if pass.complete && e.mean.to_array().iter().all(|v| v.is_finite()) {
             let settings = cache.settings();
             let far = 10.0 * settings.size + 1000.0;
@@ -159,7 +218,7 @@ impl Tracer {
                 record_weight,
             );
             if radii[0] > FTINY && radii.iter().all(|r| r.is_finite()) {
-                cache.insert(Record {
+                record = Some(Record {
                     position: hit.point,
                     normal: lobe.normal,
                     value: e.mean,
@@ -172,7 +231,7 @@ impl Tracer {
                 });
             }
         }
-        Some(e.mean)
+        Some((e.mean, record))
     }
 
     /// The Monte Carlo estimate (`-aa 0`); `None` when every sample was cut.
@@ -235,10 +294,7 @@ impl Tracer {
         // and on any thread with the same result. A row fills its slices of the outputs
         // and returns the samples it took and the rays it traced.
         let seed: u64 = rng.gen();
-        let row = |(i, ((values, distances), directions)): (
-            usize,
-            ((&mut [Rgb], &mut [f64]), &mut [glam::DVec3]),
-        )| {
+        let row = |(i, ((values, distances), directions)): (usize, RowSlices<'_>)| {
             count_rays(|| {
                 let mut taken = 0usize;
                 for j in 0..ns {
@@ -329,6 +385,9 @@ impl Tracer {
         Some((v * scale, length, dir))
     }
 }
+
+/// One row's slices of a pass's values, distances and directions.
+type RowSlices<'a> = ((&'a mut [Rgb], &'a mut [f64]), &'a mut [glam::DVec3]);
 
 /// What one stratified pass over a hemisphere found.
 struct HemispherePass {

@@ -494,3 +494,73 @@ fn back_faces_let_light_through_with_bv_off() {
     p.backface_visible = false;
     assert!(e(&p).avg() > 0.0);
 }
+
+#[test]
+fn a_rerun_unit_replays_its_first_attempts_records_bit_for_bit() {
+    // A closed grey room with a cached -ab 1: each record's rays end beyond -ab, so a
+    // rerun unit takes over the records of its failed first attempt (irrcache `replay`).
+    // Run on one thread in the order that speculates most, the pictures, records and
+    // ray counts must be those of the plain in-order run, and some record replayed.
+    let w = world(
+        "void plastic grey 0 0 5 .6 .6 .6 0 0\n\
+         void light lamp 0 0 3 10 10 10\n\
+         grey polygon floor 0 0 12 0 0 0  4 0 0  4 4 0  0 4 0\n\
+         grey polygon ceiling 0 0 12 0 0 3  0 4 3  4 4 3  4 0 3\n\
+         grey polygon wall 0 0 12 0 0 0  0 4 0  0 4 3  0 0 3\n\
+         lamp sphere bulb 0 0 4 2 2 2.5 0.2\n",
+    );
+    let mut p = RenderParams::rpict_defaults();
+    p.ambient.bounces = 1;
+    p.ambient.divisions = 64;
+    p.ambient.super_samples = 16;
+    let items: Vec<u64> = (0..96).collect();
+    // Units of two rays: the first to a place of its own on the floor (a record in any
+    // attempt), the second to the same spot for every unit (a record in a speculative
+    // attempt that an earlier unit's makes invalid: the unit is rerun, and in the rerun
+    // the first ray needs its record again).
+    let trace = |t: &Tracer, i: u64| {
+        let k = i / 2;
+        let (x, y) = if i % 2 == 0 {
+            (0.3 + 0.68 * (k % 6) as f64, 0.3 + 0.48 * (k / 6) as f64)
+        } else {
+            (2.0, 2.0)
+        };
+        let ray = Ray::new(DVec3::new(x, y, 1.5), -DVec3::Z);
+        let (v, rays) = super::counter::count_rays(|| t.trace(&ray, &req(i)).value);
+        (v.to_array().map(f64::to_bits), rays)
+    };
+    let run = |forced: bool| {
+        let t = Tracer::new(w.clone(), p.clone());
+        let cache = t.irradiance_cache().expect("a cache at -aa .2");
+        let out = if forced {
+            let (out, stats) =
+                super::irrcache::run_units_forcing_speculation(cache, &items, 2, 4, 3, |&i| {
+                    trace(&t, i)
+                });
+            assert!(stats.reruns > 0, "the order forces reruns");
+            out
+        } else {
+            super::irrcache::run_units(Some(cache), &items, 2, 4, |&i| trace(&t, i))
+        };
+        let mut file = Vec::new();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("amb");
+        cache.save_file(&path, "test").unwrap();
+        file.extend(std::fs::read(&path).unwrap());
+        (out, file)
+    };
+    // One thread: the forced order's units, and the replay count, are all on it.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let (plain, forced, replayed) = pool.install(|| {
+        let plain = run(false);
+        let before = super::irrcache::replay_taken();
+        let forced = run(true);
+        (plain, forced, super::irrcache::replay_taken() - before)
+    });
+    assert!(plain.1.len() > 200, "records were made");
+    assert_eq!(plain, forced);
+    assert!(replayed > 0, "a rerun took over a record");
+}

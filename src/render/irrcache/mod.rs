@@ -24,6 +24,7 @@ mod file;
 mod gradient;
 mod hessian;
 mod record;
+mod replay;
 mod store;
 mod wave;
 
@@ -31,6 +32,15 @@ pub use file::CacheFileError;
 pub(crate) use gradient::{estimate, Hemisphere};
 pub use hessian::{mesh_terms, HessianRadii, MeshTerms, SampleMesh};
 pub use record::{Query, Record};
+pub use replay::{Made, MadeKey};
+#[cfg(test)]
+pub(crate) use wave::run_units_forcing_speculation;
+
+/// Replayed records taken on this thread so far (tests).
+#[cfg(test)]
+pub(crate) fn replay_taken() -> u64 {
+    replay::TAKEN.with(|t| t.get())
+}
 pub use wave::{run_stages, run_units, wave_stats, WaveStats};
 
 use crate::material::{Rgb, FTINY};
@@ -254,6 +264,27 @@ impl IrradianceCache {
             }
             sum.value / sum.weight
         })
+    }
+
+    /// Whether the running unit is speculative: what it computes may be wanted by its
+    /// rerun (see `replay`).
+    pub fn keeps_made(&self) -> bool {
+        wave::with_unit(self.id, |unit| unit.log.is_some()).unwrap_or(false)
+    }
+
+    /// Keeps a computed value for the running unit's rerun, should it fail.
+    pub fn keep_made(&self, made: Made) {
+        let mut made = Some(made);
+        wave::with_unit(self.id, |unit| {
+            if let (Some(m), true) = (made.take(), unit.log.is_some()) {
+                unit.made.push(m);
+            }
+        });
+    }
+
+    /// What the running unit's failed first attempt computed under `key`, if anything.
+    pub fn take_made(&self, key: &MadeKey) -> Option<Made> {
+        wave::with_unit(self.id, |unit| replay::take(&mut unit.replay, key)).flatten()
     }
 
     /// Stores a new record: in the current unit's list inside a wave, else globally.

@@ -54,6 +54,7 @@
 //! count work of their own (rpict's rays) return it in their results for the same reason.
 
 use super::record::{Query, Record};
+use super::replay::Made;
 use super::store::Store;
 use super::IrradianceCache;
 use rayon::prelude::*;
@@ -65,7 +66,7 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 /// How many waves past the oldest unmerged one a unit may start. More lets a thread run
 /// further ahead of a slow unit, but a unit that starts earlier misses more records and
 /// is rerun more often (measured in docs/irrcache.md, "Speculative waves").
-pub const LOOKAHEAD_WAVES: usize = 3;
+pub const LOOKAHEAD_WAVES: usize = 2;
 
 /// How long the caller sleeps, at most, before it looks for pool work again while it
 /// waits for a unit (a hemisphere's rows take tens of microseconds each).
@@ -77,7 +78,7 @@ pub(super) struct UnitScope {
     /// The unit's new records.
     pub store: Store,
     /// For a speculative unit: every lookup, and the global record count it saw.
-    log: Option<Vec<(Query, usize)>>,
+    pub(super) log: Option<Vec<(Query, usize)>>,
     /// Every logged lookup has been checked against the global records before this.
     checked: usize,
     /// A record merged since the unit started is valid at one of its lookups: it will be
@@ -88,6 +89,10 @@ pub(super) struct UnitScope {
     /// Records made and lookups interpolated, counted when the unit is committed.
     pub created: u64,
     pub interpolated: u64,
+    /// A speculative unit's records that a rerun may take over (`replay`).
+    pub made: Vec<Made>,
+    /// A rerun's: what its failed first attempt made.
+    pub replay: Vec<Made>,
 }
 
 impl UnitScope {
@@ -163,8 +168,14 @@ impl Drop for PopOnUnwind {
 }
 
 /// Runs `f` as one unit of `cache`: returns its result and its scope.
-fn in_unit<T>(cache: &IrradianceCache, speculative: bool, f: impl FnOnce() -> T) -> (T, UnitScope) {
-    let fresh = || UnitScope {
+fn in_unit<T>(
+    cache: &IrradianceCache,
+    speculative: bool,
+    replay: Vec<Made>,
+    f: impl FnOnce() -> T,
+) -> (T, UnitScope) {
+    let mut replay = Some(replay);
+    let mut fresh = || UnitScope {
         cache_id: cache.id,
         store: cache.unit_store(),
         log: speculative.then(Vec::new),
@@ -173,6 +184,8 @@ fn in_unit<T>(cache: &IrradianceCache, speculative: bool, f: impl FnOnce() -> T)
         full_read: false,
         created: 0,
         interpolated: 0,
+        made: Vec::new(),
+        replay: replay.take().unwrap_or_default(),
     };
     UNITS.with(|u| u.borrow_mut().push(fresh()));
     let guard = PopOnUnwind;
@@ -334,6 +347,8 @@ struct State<I, T> {
     skipped: Vec<usize>,
     /// Units of wave `committed` whose speculation failed.
     retry: VecDeque<usize>,
+    /// What those units' first attempts made, for their reruns.
+    replays: std::collections::HashMap<usize, Vec<Made>>,
     /// Units and waves of all stages given so far.
     units: usize,
     waves: usize,
@@ -455,6 +470,7 @@ where
             next: 0,
             skipped: Vec::new(),
             retry: VecDeque::new(),
+            replays: std::collections::HashMap::new(),
             units: 0,
             waves: 0,
             stages: VecDeque::new(),
@@ -609,15 +625,16 @@ where
     /// Runs unit `u`, records it as finished and merges what it completes; returns with
     /// the lock held.
     fn run(&self, (u, speculative): (usize, bool)) -> MutexGuard<'_, State<I, T>> {
-        let (items, range) = {
-            let st = self.lock();
+        let (items, range, replay) = {
+            let mut st = self.lock();
+            let replay = st.replays.remove(&u).unwrap_or_default();
             // Picked units belong to a stage still held (stages leave only once merged).
             let Some(stage) = st.stage_of_unit(u) else {
                 return st;
             };
             let local = u - stage.first_unit;
             let end = ((local + 1) * self.plan.unit).min(stage.items.len());
-            (stage.items.clone(), local * self.plan.unit..end)
+            (stage.items.clone(), local * self.plan.unit..end, replay)
         };
         // A unit that panics never finishes: tell the caller, who would wait for it.
         struct Unwinding<'g, I, T>(&'g Mutex<State<I, T>>, &'g Condvar);
@@ -633,7 +650,7 @@ where
         let map = || items[range].iter().map(self.f).collect::<Vec<T>>();
         let (results, scope) = match self.cache {
             Some(cache) => {
-                let (r, scope) = in_unit(cache, speculative, map);
+                let (r, scope) = in_unit(cache, speculative, replay, map);
                 (r, Some(scope))
             }
             None => (map(), None),
@@ -698,8 +715,12 @@ where
                     if scope.full_read {
                         cache.speculation_off.store(true, Ordering::Relaxed);
                     }
-                    stage.finished[u] = None;
-                    failed.push(stage.first_unit + u);
+                    let made = stage.finished[u]
+                        .take()
+                        .and_then(|f| f.scope)
+                        .map(|s| s.made)
+                        .unwrap_or_default();
+                    failed.push((stage.first_unit + u, made));
                 }
             }
             let incomplete = units.clone().any(|u| stage.finished[u].is_none());
@@ -720,7 +741,12 @@ where
                 }
             }
             st.stats.reruns += failed.len() as u64;
-            st.retry.extend(failed);
+            for (u, made) in failed {
+                if !made.is_empty() {
+                    st.replays.insert(u, made);
+                }
+                st.retry.push_back(u);
+            }
             if incomplete {
                 return;
             }
@@ -741,7 +767,7 @@ where
 /// [`run_units`] on one thread in the order that speculates most: always the furthest unit
 /// the `lookahead` allows, so that later waves run before the earlier ones are merged.
 #[cfg(test)]
-pub(super) fn run_units_forcing_speculation<I, T, F>(
+pub(crate) fn run_units_forcing_speculation<I, T, F>(
     cache: &IrradianceCache,
     items: &[I],
     unit: usize,
@@ -825,7 +851,7 @@ mod tests {
     #[test]
     fn a_speculative_unit_is_doomed_by_the_first_merged_record_valid_at_its_lookups() {
         let c = cache();
-        let (_, mut scope) = in_unit(&c, true, || ());
+        let (_, mut scope) = in_unit(&c, true, Vec::new(), || ());
         let near = DVec3::new(1.0, 1.0, 1.0);
         let mut global = vec![record(DVec3::splat(5.0), 1.0)];
         assert!(scope.note_lookup(&query(near), &global));
@@ -836,7 +862,7 @@ mod tests {
         assert!(!scope.note_lookup(&query(DVec3::splat(3.0)), &global));
         assert!(!scope.is_exact(&global));
         // Not speculative: nothing is logged, never doomed.
-        let (_, mut exact) = in_unit(&c, false, || ());
+        let (_, mut exact) = in_unit(&c, false, Vec::new(), || ());
         assert!(exact.note_lookup(&query(near), &global));
         assert!(exact.is_exact(&global));
     }
