@@ -520,7 +520,7 @@ fn a_rerun_unit_replays_its_first_attempts_records_bit_for_bit() {
     // the first ray needs its record again).
     let trace = |t: &Tracer, i: u64| {
         let k = i / 2;
-        let (x, y) = if i % 2 == 0 {
+        let (x, y) = if i.is_multiple_of(2) {
             (0.3 + 0.68 * (k % 6) as f64, 0.3 + 0.48 * (k / 6) as f64)
         } else {
             (2.0, 2.0)
