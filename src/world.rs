@@ -73,7 +73,7 @@ struct MaterialTable {
     scene: Arc<Scene>,
     materials: Vec<Material>,
     /// Every modifier index that leads to a compiled material: one lookup per hit.
-    slots: IndexMap<Slot>,
+    slots: SlotMap,
 }
 
 /// Where a modifier leads: its material primitive, that material's place in
@@ -154,7 +154,7 @@ impl MaterialTable {
         let place: IndexMap<u32> = (targets.iter().enumerate())
             .map(|(k, &i)| (i, k as u32))
             .collect();
-        let slots = (t.resolved.iter())
+        let slots: IndexMap<Slot> = (t.resolved.iter())
             .filter_map(|(&m, &target)| {
                 let target = target?;
                 let material = *place.get(&target)?;
@@ -176,19 +176,88 @@ impl MaterialTable {
         Ok(MaterialTable {
             scene,
             materials,
-            slots,
+            slots: SlotMap::new(slots),
         })
     }
 
     fn lookup(&self, index: ObjIndex) -> Option<(Slot, &Material)> {
-        let slot = *self.slots.get(&index)?;
+        let slot = self.slots.get(index)?;
         Some((slot, self.materials.get(slot.material as usize)?))
     }
 
     /// Marks the slots whose chain needs no evaluation (`plain(modifier index)`).
     fn mark_plain(&mut self, plain: impl Fn(ObjIndex) -> bool) {
-        for (&m, slot) in self.slots.iter_mut() {
-            slot.plain = plain(m);
+        self.slots.for_each_mut(|m, slot| slot.plain = plain(m));
+    }
+}
+
+/// Modifier index -> [`Slot`]. An array indexed by the modifier when the indices are few
+/// enough to span (every scene whose modifiers come before most surfaces): a hit's lookup
+/// is then a bounds check and a load, where the hash map's probe cost about 2 % of a
+/// rendering. Scenes whose modifiers are spread over millions of primitives keep the map.
+#[derive(Debug)]
+enum SlotMap {
+    /// `material == NO_SLOT` marks an index with no slot.
+    Dense(Vec<Slot>),
+    Sparse(IndexMap<Slot>),
+}
+
+impl Default for SlotMap {
+    fn default() -> Self {
+        SlotMap::Dense(Vec::new())
+    }
+}
+
+/// [`Slot::material`] of an empty [`SlotMap::Dense`] entry.
+const NO_SLOT: u32 = u32::MAX;
+
+/// Largest span of modifier indices kept as an array whatever the slot count (12 bytes a
+/// place); beyond it the array may be at most 8 places a slot.
+const DENSE_SPAN: usize = 1 << 16;
+
+impl SlotMap {
+    fn new(slots: IndexMap<Slot>) -> SlotMap {
+        let span = slots.keys().map(|&m| m as usize + 1).max().unwrap_or(0);
+        if span > DENSE_SPAN && span / 8 > slots.len() {
+            return SlotMap::Sparse(slots);
+        }
+        let empty = Slot {
+            target: 0,
+            material: NO_SLOT,
+            plain: false,
+        };
+        let mut dense = vec![empty; span];
+        for (m, slot) in slots {
+            dense[m as usize] = slot;
+        }
+        SlotMap::Dense(dense)
+    }
+
+    #[inline]
+    fn get(&self, index: ObjIndex) -> Option<Slot> {
+        match self {
+            SlotMap::Dense(d) => d
+                .get(index as usize)
+                .copied()
+                .filter(|s| s.material != NO_SLOT),
+            SlotMap::Sparse(m) => m.get(&index).copied(),
+        }
+    }
+
+    fn for_each_mut(&mut self, mut f: impl FnMut(ObjIndex, &mut Slot)) {
+        match self {
+            SlotMap::Dense(d) => {
+                for (m, slot) in d.iter_mut().enumerate() {
+                    if slot.material != NO_SLOT {
+                        f(m as ObjIndex, slot);
+                    }
+                }
+            }
+            SlotMap::Sparse(map) => {
+                for (&m, slot) in map.iter_mut() {
+                    f(m, slot);
+                }
+            }
         }
     }
 }

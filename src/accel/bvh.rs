@@ -127,11 +127,37 @@ impl BoxRay {
     /// Entry distances of the children's boxes, or +inf for a miss.
     #[inline(always)]
     pub(super) fn test(&self, node: &Node, t_max: f32) -> [f32; WIDTH] {
+        self.test_with(node, t_max, self.neg)
+    }
+
+    /// The signs of the direction, bit `a` set when it is negative along axis `a` (which
+    /// [`BoxRay::test_in`] variant applies).
+    #[inline(always)]
+    pub(crate) fn octant(&self) -> usize {
+        self.neg[0] as usize | (self.neg[1] as usize) << 1 | (self.neg[2] as usize) << 2
+    }
+
+    /// [`BoxRay::test`] for a ray whose direction is negative along x, y, z as `NX`, `NY`,
+    /// `NZ` say: the near and far planes are known when compiled, which saves the per-axis
+    /// selects of every box group (a tenth of a flat list's walk).
+    #[inline(always)]
+    pub(super) fn test_in<const NX: bool, const NY: bool, const NZ: bool>(
+        &self,
+        node: &Node,
+        t_max: f32,
+    ) -> [f32; WIDTH] {
+        debug_assert_eq!(self.neg, [NX, NY, NZ]);
+        self.test_with(node, t_max, [NX, NY, NZ])
+    }
+
+    #[inline(always)]
+    fn test_with(&self, node: &Node, t_max: f32, neg: [bool; 3]) -> [f32; WIDTH] {
         let mut t0 = [self.t_min; WIDTH];
         let mut t1 = [t_max; WIDTH];
         for a in 0..3 {
-            // The sign is the same for every node of this ray: a predictable branch.
-            let (near, far) = if self.neg[a] {
+            // The sign is the same for every node of this ray: a predictable branch (or,
+            // from `test_in`, a constant).
+            let (near, far) = if neg[a] {
                 (&node.hi[a], &node.lo[a])
             } else {
                 (&node.lo[a], &node.hi[a])

@@ -12,6 +12,13 @@ use super::bvh::{empty_node, f32_up, set_child, BoxRay, Node, WIDTH};
 /// Most surfaces a level indexes with a flat list (four 4-wide box groups).
 pub(crate) const FLAT_MAX: usize = 16;
 
+/// What a [`FlatBoxes`] walk calls for each surface whose box the ray crosses: a trait
+/// rather than a closure, so the call is inlined into each octant's walk.
+pub(crate) trait SurfaceVisitor {
+    /// Tests surface `k` below `t_max` (which it may shrink); true stops the walk.
+    fn visit(&mut self, k: usize, t_max: &mut f64) -> bool;
+}
+
 /// The boxes of up to [`FLAT_MAX`] surfaces, in groups of [`WIDTH`].
 #[derive(Debug)]
 pub(crate) struct FlatBoxes {
@@ -42,42 +49,97 @@ impl FlatBoxes {
 
     /// Calls `surface` for every surface whose box the ray enters before `t_max` (which
     /// `surface` may shrink), nearest entry first; `surface` returns true to stop.
-    #[inline]
+    #[cfg(test)]
     pub fn traverse(
         &self,
         ray: &BoxRay,
         t_max: &mut f64,
-        mut surface: impl FnMut(usize, &mut f64) -> bool,
+        surface: impl FnMut(usize, &mut f64) -> bool,
+    ) {
+        struct Calls<F>(F);
+        impl<F: FnMut(usize, &mut f64) -> bool> SurfaceVisitor for Calls<F> {
+            fn visit(&mut self, k: usize, t_max: &mut f64) -> bool {
+                (self.0)(k, t_max)
+            }
+        }
+        let mut v = Calls(surface);
+        match ray.octant() {
+            0 => self.traverse_in::<false, false, false>(ray, t_max, &mut v),
+            1 => self.traverse_in::<true, false, false>(ray, t_max, &mut v),
+            2 => self.traverse_in::<false, true, false>(ray, t_max, &mut v),
+            3 => self.traverse_in::<true, true, false>(ray, t_max, &mut v),
+            4 => self.traverse_in::<false, false, true>(ray, t_max, &mut v),
+            5 => self.traverse_in::<true, false, true>(ray, t_max, &mut v),
+            6 => self.traverse_in::<false, true, true>(ray, t_max, &mut v),
+            _ => self.traverse_in::<true, true, true>(ray, t_max, &mut v),
+        }
+    }
+
+    /// [`FlatBoxes::traverse`] for a ray of the octant `NX`, `NY`, `NZ` (negative along
+    /// that axis; see [`BoxRay::test_in`]): callers dispatch on [`BoxRay::octant`] once,
+    /// so the box tests' planes are constants.
+    #[inline(always)]
+    pub(crate) fn traverse_in<const NX: bool, const NY: bool, const NZ: bool>(
+        &self,
+        ray: &BoxRay,
+        t_max: &mut f64,
+        surface: &mut impl SurfaceVisitor,
     ) {
         let mut t_max32 = f32_up(*t_max);
-        // Entry distance and surface of every box crossed, nearest first.
-        let mut crossed = [(0f32, 0u8); FLAT_MAX];
+        // The boxes crossed, nearest entry first, as sort keys: the entry distance's order
+        // bits above the surface number, so one integer compare sorts by distance and then
+        // by surface (as a stable sort of the distances would), and the array to clear is
+        // a quarter of the (distance, surface) pairs' stores.
+        let mut crossed = [0u64; FLAT_MAX];
         let mut n = 0;
         for (g, group) in self.groups.iter().enumerate() {
-            let t = ray.test(group, t_max32);
+            let t = ray.test_in::<NX, NY, NZ>(group, t_max32);
             for (c, &tc) in t.iter().enumerate() {
                 if tc < f32::INFINITY {
+                    let key = (u64::from(order_bits(tc)) << 8) | (g * WIDTH + c) as u64;
                     let mut j = n;
-                    while j > 0 && crossed[j - 1].0 > tc {
+                    while j > 0 && crossed[j - 1] > key {
                         crossed[j] = crossed[j - 1];
                         j -= 1;
                     }
-                    crossed[j] = (tc, (g * WIDTH + c) as u8);
+                    crossed[j] = key;
                     n += 1;
                 }
             }
         }
-        for &(tc, k) in &crossed[..n] {
+        for &key in &crossed[..n] {
             // Sorted: every box after this one is entered even later.
-            if tc > t_max32 {
+            if from_order_bits((key >> 8) as u32) > t_max32 {
                 return;
             }
-            if surface(k as usize, t_max) {
+            if surface.visit((key & 0xff) as usize, t_max) {
                 return;
             }
             t_max32 = f32_up(*t_max);
         }
     }
+}
+
+/// The bits of `x` as an unsigned integer that orders as the floats do (negative ones
+/// below positive ones), for the sort keys of [`FlatBoxes::traverse`].
+#[inline(always)]
+fn order_bits(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 {
+        !b
+    } else {
+        b | 1 << 31
+    }
+}
+
+/// The float [`order_bits`] made `bits` from.
+#[inline(always)]
+fn from_order_bits(bits: u32) -> f32 {
+    f32::from_bits(if bits >> 31 == 1 {
+        bits & !(1 << 31)
+    } else {
+        !bits
+    })
 }
 
 #[cfg(test)]
@@ -161,6 +223,28 @@ mod tests {
             true
         });
         assert_eq!(seen, vec![0]);
+    }
+
+    #[test]
+    fn order_bits_sort_as_the_floats_and_invert() {
+        let xs = [
+            f32::NEG_INFINITY,
+            -3.5,
+            -f32::MIN_POSITIVE,
+            -0.0,
+            0.0,
+            1e-30,
+            1.0,
+            2.5e7,
+            f32::MAX,
+            f32::INFINITY,
+        ];
+        for w in xs.windows(2) {
+            assert!(order_bits(w[0]) <= order_bits(w[1]), "{w:?}");
+        }
+        for &x in &xs {
+            assert_eq!(from_order_bits(order_bits(x)).to_bits(), x.to_bits());
+        }
     }
 
     use super::super::aabb::slab_entry;

@@ -3,7 +3,7 @@
 
 use super::aabb::Aabb;
 use super::bvh::{BoxRay, Bvh};
-use super::flat::{FlatBoxes, FLAT_MAX};
+use super::flat::{FlatBoxes, SurfaceVisitor, FLAT_MAX};
 use crate::geom::hit::{IndexChain, MaterialRef, SceneId};
 use crate::geom::{Hit, Ray, Shape};
 use crate::scene::{ObjIndex, PrimType};
@@ -42,6 +42,19 @@ struct Search<'a> {
     /// The caller's result: a whole hit, a few hundred bytes, is not kept in the search
     /// (initialising one in place compiled to a copy of the empty value).
     best_nested: &'a mut Option<Hit>,
+}
+
+/// A flat list's walk testing the level's surfaces for a search.
+struct Visit<'l, 's, 'r> {
+    level: &'l Level,
+    search: &'s mut Search<'r>,
+}
+
+impl SurfaceVisitor for Visit<'_, '_, '_> {
+    #[inline(always)]
+    fn visit(&mut self, k: usize, t_max: &mut f64) -> bool {
+        self.level.visit(k, self.search, t_max)
+    }
 }
 
 /// The surfaces of one scene in index order, with their index.
@@ -141,21 +154,9 @@ impl Level {
                     return false;
                 };
                 if let Some(f) = s.filter {
-                    // A rejected root can hide an accepted farther one (the far side of a
-                    // sphere): look again beyond it.
-                    let mut beyond = *ray;
-                    loop {
-                        if matches!(self.simple_hit(e, ray, t), Some(h) if f(&h)) {
-                            break;
-                        }
-                        beyond.t_min = t;
-                        match shape.intersect_simple(&beyond, *t_max) {
-                            Some(next) if next > t => t = next,
-                            _ => break,
-                        }
-                    }
-                    if beyond.t_min >= t {
-                        return false;
+                    match self.first_accepted(e, ray, t, *t_max, f) {
+                        Some(accepted) => t = accepted,
+                        None => return false,
                     }
                 }
                 *t_max = t;
@@ -172,6 +173,34 @@ impl Level {
                 s.any
             }
             None => false,
+        }
+    }
+
+    /// The first hit from `t` on (the simple surface's nearest) that `filter` accepts,
+    /// before `t_max`. Out of line: filtered queries are rare, and their hit (a few hundred
+    /// bytes) would otherwise widen the stack frame of every box walk.
+    #[cold]
+    #[inline(never)]
+    fn first_accepted(
+        &self,
+        e: &Entry,
+        ray: &Ray,
+        mut t: f64,
+        t_max: f64,
+        filter: &dyn Fn(&Hit) -> bool,
+    ) -> Option<f64> {
+        // A rejected root can hide an accepted farther one (the far side of a sphere): look
+        // again beyond it.
+        let mut beyond = *ray;
+        loop {
+            if matches!(self.simple_hit(e, ray, t), Some(h) if filter(&h)) {
+                return Some(t);
+            }
+            beyond.t_min = t;
+            match e.shape.intersect_simple(&beyond, t_max) {
+                Some(next) if next > t => t = next,
+                _ => return None,
+            }
         }
     }
 
@@ -202,12 +231,25 @@ impl Level {
         filter: Option<&dyn Fn(&Hit) -> bool>,
         any: bool,
     ) -> Option<Hit> {
+        self.trace_skipping(ray, t_max, filter, any, [NO_SKIP; 2])
+    }
+
+    /// [`Level::trace`] passing over the simple surfaces `skip` ([`NO_SKIP`] for none).
+    #[inline(always)]
+    pub(crate) fn trace_skipping(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        filter: Option<&dyn Fn(&Hit) -> bool>,
+        any: bool,
+        skip: [ObjIndex; 2],
+    ) -> Option<Hit> {
         let mut nested = None;
         let mut search = Search {
             ray,
             filter,
             any,
-            skip: [NO_SKIP; 2],
+            skip,
             best_simple: None,
             best_nested: &mut nested,
         };
@@ -252,7 +294,22 @@ impl Level {
             let box_ray = BoxRay::new(ray.origin, ray.dir, ray.t_min, reach);
             match &self.index {
                 Index::Flat(f) => {
-                    f.traverse(&box_ray, &mut t_best, |k, t| self.visit(k, search, t))
+                    // One walk per octant (see `FlatBoxes::traverse_in`).
+                    let mut v = Visit {
+                        level: self,
+                        search,
+                    };
+                    let t = &mut t_best;
+                    match box_ray.octant() {
+                        0 => f.traverse_in::<false, false, false>(&box_ray, t, &mut v),
+                        1 => f.traverse_in::<true, false, false>(&box_ray, t, &mut v),
+                        2 => f.traverse_in::<false, true, false>(&box_ray, t, &mut v),
+                        3 => f.traverse_in::<true, true, false>(&box_ray, t, &mut v),
+                        4 => f.traverse_in::<false, false, true>(&box_ray, t, &mut v),
+                        5 => f.traverse_in::<true, false, true>(&box_ray, t, &mut v),
+                        6 => f.traverse_in::<false, true, true>(&box_ray, t, &mut v),
+                        _ => f.traverse_in::<true, true, true>(&box_ray, t, &mut v),
+                    }
                 }
                 Index::Tree(tree) => tree.traverse(&box_ray, &mut t_best, |range, t| {
                     range.into_iter().any(|k| self.visit(k, search, t))

@@ -141,6 +141,15 @@ impl SceneGeometry {
         self.top.trace(ray, t_max, None, false)
     }
 
+    /// Closest hit in `(ray.t_min, t_max)` on anything but the top-scene surface `origin`:
+    /// for a ray leaving a polygon, which it cannot meet again (see
+    /// [`Hit::flat_top_surface`]); the answer is [`SceneGeometry::intersect`]'s, one
+    /// surface test cheaper.
+    pub fn intersect_except(&self, ray: &Ray, t_max: f64, origin: Option<ObjIndex>) -> Option<Hit> {
+        let skip = [origin.unwrap_or(level::NO_SKIP), level::NO_SKIP];
+        self.top.trace_skipping(ray, t_max, None, false, skip)
+    }
+
     /// Closest hit that `accept` returns true for; rejected hits are passed through.
     pub fn intersect_filtered(
         &self,

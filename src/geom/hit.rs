@@ -112,6 +112,19 @@ impl Hit {
         *self.chain.as_slice().last().unwrap_or(&0)
     }
 
+    /// The polygon of the top scene this hit is on, if it is one (not part of an instance or
+    /// mesh): a ray spawned from the hit moves off its plane, so it can never meet that
+    /// polygon again, and queries may pass over it
+    /// ([`crate::accel::SceneGeometry::intersect_except`]).
+    #[inline]
+    pub fn flat_top_surface(&self) -> Option<ObjIndex> {
+        let single = self.kind == PrimType::Polygon
+            && self.scene == 0
+            && self.mesh.is_none()
+            && self.chain.as_slice().len() == 1;
+        single.then(|| self.prim())
+    }
+
     /// A ray leaving this hit along `dir` (normalised here), its origin moved off the surface
     /// to the side `dir` points to by a distance relative to the hit's magnitude, so it can not
     /// hit the same surface again at the same point at any scene scale.

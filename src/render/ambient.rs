@@ -281,7 +281,7 @@ impl Tracer {
             aft: f64::INFINITY,
             eye_dist: st.eye_dist,
         };
-        let (v, length) = self.radiance(hit.spawn_ray(dir), &child, rng);
+        let (v, length) = self.radiance_leaving(hit, dir, &child, rng);
         Some((v * scale, length, dir))
     }
 }

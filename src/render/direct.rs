@@ -220,11 +220,7 @@ impl Tracer {
         // way (even past the source, within the reach) takes the full walk below. The
         // polygon the ray leaves is skipped too: spawned off its plane, the ray cannot
         // meet it (see `Hit::spawn_ray`).
-        let on_top_polygon = hit.kind == crate::scene::PrimType::Polygon
-            && hit.scene == 0
-            && hit.mesh.is_none()
-            && hit.chain.as_slice().len() == 1;
-        let origin = on_top_polygon.then(|| hit.prim());
+        let origin = hit.flat_top_surface();
         if !world
             .geometry
             .occluded_except(&ray, reach, src.prim, origin)

@@ -234,6 +234,18 @@ impl Tracer {
         self.radiance_within(ray, st, rng, st.aft)
     }
 
+    /// [`Tracer::radiance`] of the ray leaving `hit` along `dir` (spawned off it): the
+    /// polygon it leaves, which it cannot meet again, is not tested.
+    pub(crate) fn radiance_leaving(
+        &self,
+        hit: &Hit,
+        dir: DVec3,
+        st: &RayState,
+        rng: &mut SampleRng,
+    ) -> (Rgb, f64) {
+        self.radiance_from(hit.spawn_ray(dir), st, rng, st.aft, hit.flat_top_surface())
+    }
+
     /// [`Tracer::radiance`] seeing nothing beyond `aft` along the ray and the surfaces it
     /// passes straight through (the view's aft clipping plane, RADIANCE's `rmax`): black
     /// when nothing is hit before it.
@@ -243,6 +255,19 @@ impl Tracer {
         st: &RayState,
         rng: &mut SampleRng,
         aft: f64,
+    ) -> (Rgb, f64) {
+        self.radiance_from(ray, st, rng, aft, None)
+    }
+
+    /// [`Tracer::radiance_within`] of a ray spawned off the polygon `leaving` (see
+    /// [`Hit::flat_top_surface`]), which its first intersection passes over.
+    fn radiance_from(
+        &self,
+        ray: Ray,
+        st: &RayState,
+        rng: &mut SampleRng,
+        aft: f64,
+        mut leaving: Option<ObjIndex>,
     ) -> (Rgb, f64) {
         let mut ray = ray;
         let mut travelled = 0.0;
@@ -257,7 +282,7 @@ impl Tracer {
         for _ in 0..MAX_PASSES {
             super::counter::count_ray();
             // Borrowed, not moved out: a hit is a few hundred bytes.
-            let found = self.world.geometry.intersect(&ray, aft - travelled);
+            let found = (self.world.geometry).intersect_except(&ray, aft - travelled, leaving);
             let Some(hit) = found.as_ref() else {
                 if aft.is_finite() {
                     // Nothing nearer than the aft plane: black, seen through the medium.
@@ -276,6 +301,7 @@ impl Tracer {
                 travelled += hit.t;
                 self.push_segment(&mut segments, &ray, hit.t, &medium);
                 ray = hit.spawn_ray(ray.dir);
+                leaving = hit.flat_top_surface();
                 continue;
             }
             let frame = shading_frame(hit, ray.dir);
@@ -302,6 +328,7 @@ impl Tracer {
                     self.push_segment(&mut segments, &ray, hit.t, &fixed.unwrap_or(before));
                     travelled += hit.t;
                     ray = hit.spawn_ray(ray.dir);
+                    leaving = hit.flat_top_surface();
                     continue;
                 }
             }
@@ -351,6 +378,7 @@ impl Tracer {
                 Outcome::Pass | Outcome::Alternate(_) => {
                     travelled += hit.t;
                     ray = hit.spawn_ray(ray.dir);
+                    leaving = hit.flat_top_surface();
                 }
             }
         }
@@ -516,7 +544,7 @@ impl Tracer {
                 },
                 eye_dist: st.eye_dist,
             };
-            let (v, len) = self.radiance(hit.spawn_ray(r.dir), &child, rng);
+            let (v, len) = self.radiance_leaving(hit, r.dir, &child, rng);
             value += v * r.weight * (r.adjust * scale);
             if !r.kind.is_sampled() && r.weight.bright() > strongest {
                 strongest = r.weight.bright();
