@@ -258,7 +258,13 @@ impl Level {
         if let Some((k, t)) = search.best_simple {
             return self.simple_hit(&self.entries[k], ray, t);
         }
-        nested
+        // A miss returns a bare `None`, not a copy of the whole empty slot.
+        #[allow(clippy::needless_match)]
+        let found = match nested {
+            Some(h) => Some(h),
+            None => None,
+        };
+        found
     }
 
     /// True if anything but the simple surfaces `skip` ([`NO_SKIP`] for none; instances and

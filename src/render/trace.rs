@@ -278,6 +278,9 @@ impl Tracer {
         // The medium along the ray, and the segments travelled in a medium (folded into
         // the value once it is known, `medium.rs`).
         let mut medium = st.medium.clone();
+        // Only crossing a mist changes the medium: until then it is the state's, and the
+        // comparison below (seven floats) can be skipped.
+        let mut medium_changed = false;
         let mut segments: Vec<Segment> = Vec::new();
         for _ in 0..MAX_PASSES {
             super::counter::count_ray();
@@ -325,6 +328,7 @@ impl Tracer {
                     let mist = patterned.as_ref().unwrap_or(mist);
                     let before = medium.clone();
                     let fixed = self.cross_mist(&mut medium, mist, frame.front());
+                    medium_changed = true;
                     self.push_segment(&mut segments, &ray, hit.t, &fixed.unwrap_or(before));
                     travelled += hit.t;
                     ray = hit.spawn_ray(ray.dir);
@@ -346,11 +350,14 @@ impl Tracer {
                     break;
                 };
                 // Rays spawned here inherit the clip set the ray has reached.
-                let here = (clip.set != st.clip || medium != st.medium).then(|| RayState {
-                    clip: clip.set.clone(),
-                    medium: medium.clone(),
-                    ..st.clone()
-                });
+                let here =
+                    (clip.set != st.clip || (medium_changed && medium != st.medium)).then(|| {
+                        RayState {
+                            clip: clip.set.clone(),
+                            medium: medium.clone(),
+                            ..st.clone()
+                        }
+                    });
                 let st_here = here.as_ref().unwrap_or(st);
                 match self.shade_entry(e, hit, &frame, st_here, rng, &mut clip) {
                     Outcome::Alternate(i) => {
