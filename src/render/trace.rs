@@ -100,6 +100,9 @@ pub struct Tracer {
     irrcache: Option<super::irrcache::IrradianceCache>,
     /// The scene has mists: shadow rays look for their boundaries (`medium.rs`).
     pub(crate) has_mist: bool,
+    /// The ambient value past the last bounce is exactly zero (`-av 0 0 0`, no `-aw`
+    /// averaging): hits there need no ambient lobes at all.
+    zero_ambient_fallback: bool,
 }
 
 impl Tracer {
@@ -137,6 +140,9 @@ impl Tracer {
         let scene_size = if diagonal.is_finite() { diagonal } else { 0.0 };
         let irrcache = super::irrcache::IrradianceCache::for_params(&params, b.min, b.max);
         let has_mist = crate::photon::volume::world_has_mist(&world);
+        let a = &params.ambient;
+        let zero_ambient_fallback =
+            a.value.iter().all(|v| *v == 0.0 && v.is_sign_positive()) && a.value_weight <= 0;
         let mut tracer = Tracer {
             world,
             params,
@@ -149,6 +155,7 @@ impl Tracer {
             relays: Default::default(),
             irrcache,
             has_mist,
+            zero_ambient_fallback,
         };
         tracer.relays = tracer.build_relays();
         tracer
@@ -558,7 +565,16 @@ impl Tracer {
                 extra = len;
             }
         }
-        let lobes = shade.ambient();
+        // Past the last bounce (and without photon maps) the ambient value is the `-av`
+        // fallback; when that is zero, adding it would change nothing, so the lobes are not
+        // even made (a tenth of the shading of every ambient ray's hit).
+        let a = &self.params.ambient;
+        let past_bounces = st.ambient_depth >= a.bounces || a.divisions <= 0;
+        let lobes = if past_bounces && self.zero_ambient_fallback && self.photon_maps.is_none() {
+            Default::default()
+        } else {
+            shade.ambient()
+        };
         if !lobes.is_empty() {
             let excluded = self.ambient_excluded(hit, entry);
             for lobe in lobes.iter() {
