@@ -38,6 +38,10 @@ impl Ray {
 pub const OFFSET_RELATIVE: f64 = 1e-9;
 
 /// The offset distance for a hit point `p` on a surface of size `extent`.
+#[inline]
 pub fn offset_distance(p: DVec3, extent: f64) -> f64 {
-    OFFSET_RELATIVE * p.abs().max_element().max(extent)
+    // Plain comparisons: `f64::max`'s NaN rules cost a dozen instructions on every
+    // spawned ray, and a NaN point gives a NaN origin whichever maximum is taken.
+    let larger = |a: f64, b: f64| if b > a { b } else { a };
+    OFFSET_RELATIVE * larger(larger(larger(p.x.abs(), p.y.abs()), p.z.abs()), extent)
 }
