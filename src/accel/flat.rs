@@ -120,6 +120,30 @@ impl FlatBoxes {
     }
 }
 
+impl FlatBoxes {
+    /// [`FlatBoxes::traverse_in`] for an any-hit query, whose `surface` returns true at
+    /// the first hit: the crossed boxes are visited in surface order as they are found,
+    /// since which hit comes first does not change the answer, and nothing is sorted.
+    #[inline(always)]
+    pub(crate) fn traverse_any_in<const NX: bool, const NY: bool, const NZ: bool>(
+        &self,
+        ray: &BoxRay,
+        t_max: &mut f64,
+        surface: &mut impl SurfaceVisitor,
+    ) {
+        // Until a hit (which ends the walk) `t_max` keeps its value, and so its f32 bound.
+        let t_max32 = f32_up(*t_max);
+        for (g, group) in self.groups.iter().enumerate() {
+            let t = ray.test_in::<NX, NY, NZ>(group, t_max32);
+            for (c, &tc) in t.iter().enumerate() {
+                if tc < f32::INFINITY && surface.visit(g * WIDTH + c, t_max) {
+                    return;
+                }
+            }
+        }
+    }
+}
+
 /// The bits of `x` as an unsigned integer that orders as the floats do (negative ones
 /// below positive ones), for the sort keys of [`FlatBoxes::traverse`].
 #[inline(always)]

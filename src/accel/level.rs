@@ -306,6 +306,19 @@ impl Level {
                         search,
                     };
                     let t = &mut t_best;
+                    if v.search.any {
+                        match box_ray.octant() {
+                            0 => f.traverse_any_in::<false, false, false>(&box_ray, t, &mut v),
+                            1 => f.traverse_any_in::<true, false, false>(&box_ray, t, &mut v),
+                            2 => f.traverse_any_in::<false, true, false>(&box_ray, t, &mut v),
+                            3 => f.traverse_any_in::<true, true, false>(&box_ray, t, &mut v),
+                            4 => f.traverse_any_in::<false, false, true>(&box_ray, t, &mut v),
+                            5 => f.traverse_any_in::<true, false, true>(&box_ray, t, &mut v),
+                            6 => f.traverse_any_in::<false, true, true>(&box_ray, t, &mut v),
+                            _ => f.traverse_any_in::<true, true, true>(&box_ray, t, &mut v),
+                        }
+                        return;
+                    }
                     match box_ray.octant() {
                         0 => f.traverse_in::<false, false, false>(&box_ray, t, &mut v),
                         1 => f.traverse_in::<true, false, false>(&box_ray, t, &mut v),
