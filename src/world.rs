@@ -939,4 +939,52 @@ mod tests {
             "both kinds of chain were looked up"
         );
     }
+
+    /// The array and the map behind a material table's slots answer alike, including for
+    /// indices past the array and with no slot.
+    #[test]
+    fn slot_map_dense_and_sparse_agree() {
+        let mut slots: IndexMap<Slot> = IndexMap::default();
+        for (m, material) in [(0u32, 0u32), (3, 1), (4, 1), (17, 2)] {
+            let plain = m % 2 == 0;
+            let target = m + 100;
+            slots.insert(
+                m,
+                Slot {
+                    target,
+                    material,
+                    plain,
+                },
+            );
+        }
+        let dense = SlotMap::new(slots.clone());
+        assert!(matches!(dense, SlotMap::Dense(_)));
+        let mut sparse_slots = slots.clone();
+        let far = (DENSE_SPAN as ObjIndex) * 64;
+        sparse_slots.insert(
+            far,
+            Slot {
+                target: 1,
+                material: 3,
+                plain: true,
+            },
+        );
+        let sparse = SlotMap::new(sparse_slots);
+        assert!(
+            matches!(sparse, SlotMap::Sparse(_)),
+            "a span of mostly holes stays a map"
+        );
+        for m in 0..40 {
+            let want = slots.get(&m).map(|s| (s.target, s.material, s.plain));
+            assert_eq!(dense.get(m).map(|s| (s.target, s.material, s.plain)), want);
+            assert_eq!(sparse.get(m).map(|s| (s.target, s.material, s.plain)), want);
+        }
+        assert!(dense.get(far).is_none());
+        assert_eq!(sparse.get(far).map(|s| s.material), Some(3));
+        let mut seen = Vec::new();
+        let mut d = dense;
+        d.for_each_mut(|m, _| seen.push(m));
+        seen.sort_unstable();
+        assert_eq!(seen, vec![0, 3, 4, 17]);
+    }
 }

@@ -151,6 +151,7 @@ impl BoxRay {
     }
 
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // `a` indexes the node's planes and the ray's too
     fn test_with(&self, node: &Node, t_max: f32, neg: [bool; 3]) -> [f32; WIDTH] {
         let mut t0 = [self.t_min; WIDTH];
         let mut t1 = [t_max; WIDTH];

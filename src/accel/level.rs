@@ -236,6 +236,7 @@ impl Level {
 
     /// [`Level::trace`] passing over the simple surfaces `skip` ([`NO_SKIP`] for none).
     #[inline(always)]
+    #[allow(clippy::question_mark)] // an explicit bare `None` (see below)
     pub(crate) fn trace_skipping(
         &self,
         ray: &Ray,
@@ -259,12 +260,10 @@ impl Level {
             return self.simple_hit(&self.entries[k], ray, t);
         }
         // A miss returns a bare `None`, not a copy of the whole empty slot.
-        #[allow(clippy::needless_match)]
-        let found = match nested {
-            Some(h) => Some(h),
-            None => None,
-        };
-        found
+        if nested.is_none() {
+            return None;
+        }
+        nested
     }
 
     /// True if anything but the simple surfaces `skip` ([`NO_SKIP`] for none; instances and

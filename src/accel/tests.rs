@@ -1039,3 +1039,105 @@ fn negative_zero_direction_components_hit() {
         assert!(g.occluded(&r, f64::INFINITY));
     }
 }
+
+/// Flat levels (at most `FLAT_MAX` surfaces, walked per direction octant, any-hit walks
+/// unsorted) against brute force, for rays of every octant and the axis-parallel ones.
+#[test]
+fn flat_levels_match_brute_force_in_every_octant() {
+    for seed in 0..6u64 {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(100 + seed);
+        let n = rng.gen_range(2..=super::flat::FLAT_MAX);
+        let mut surfaces = Vec::new();
+        for _ in 0..n {
+            let c = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 6.0;
+            let r: f64 = rng.gen_range(0.2..1.5);
+            let e = DVec3::new(rng.gen(), rng.gen(), rng.gen()) - DVec3::splat(0.5);
+            if rng.gen::<bool>() {
+                surfaces.push((PrimType::Sphere, vec![c.x, c.y, c.z, r]));
+            } else {
+                let a = c + e * 3.0;
+                let b = c + e.cross(DVec3::Z) * 3.0;
+                surfaces.push((
+                    PrimType::Polygon,
+                    vec![c.x, c.y, c.z, a.x, a.y, a.z, b.x, b.y, b.z],
+                ));
+            }
+        }
+        let scene = scene_of(surfaces);
+        let g = geometry(&scene);
+        let shapes: Vec<(u32, Shape)> = (1..scene.prims.len())
+            .filter_map(|i| {
+                let p = &scene.prims[i];
+                let mut w = Warnings::default();
+                let s = match p.kind {
+                    PrimType::Sphere => {
+                        Sphere::from_args(&p.args.reals, false, &mut w).map(Shape::Sphere)
+                    }
+                    _ => Polygon::from_args(&p.args.reals, &mut w).map(Shape::Polygon),
+                };
+                s.ok().map(|s| (i as u32, s))
+            })
+            .collect();
+        for k in 0..800 {
+            let o = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 8.0 - DVec3::ONE;
+            let mut d = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 2.0 - DVec3::ONE;
+            if k % 10 == 0 {
+                // Axis-parallel, with zero (and negative zero) components.
+                d = [DVec3::X, -DVec3::Y, DVec3::new(0.0, -0.0, 1.0)][k / 10 % 3];
+            }
+            let r = Ray::new(o, d);
+            let t_max = if k % 3 == 0 { 4.0 } else { f64::INFINITY };
+            let mut best: Option<(u32, f64)> = None;
+            for (i, s) in &shapes {
+                let limit = best.map_or(t_max, |b| b.1);
+                if let Some(t) = s.intersect_simple(&r, limit) {
+                    best = Some((*i, t));
+                }
+            }
+            let h = g.intersect(&r, t_max);
+            assert_eq!(h.map(|h| (h.prim(), h.t)), best, "seed {seed} ray {k}");
+            assert_eq!(g.occluded(&r, t_max), best.is_some(), "seed {seed} ray {k}");
+            if let Some((first, _)) = best {
+                let other = rng.gen_range(1..scene.prims.len() as u32);
+                let third = shapes.iter().any(|(i, s)| {
+                    *i != first && *i != other && s.intersect_simple(&r, t_max).is_some()
+                });
+                assert_eq!(g.occluded_except(&r, t_max, first, Some(other)), third);
+            }
+        }
+    }
+}
+
+/// A ray spawned off a polygon in any direction finds what it would find if the polygon
+/// were tested too: the skip of `intersect_except` changes no answer.
+#[test]
+fn rays_leaving_a_polygon_never_meet_it_again() {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(21);
+    for s in [1e-3, 1.0, 1e5] {
+        let scene = scene_of(box_faces(DVec3::splat(-s), DVec3::splat(s)));
+        let g = geometry(&scene);
+        for _ in 0..3000 {
+            let o = (DVec3::new(rng.gen(), rng.gen(), rng.gen()) - 0.5) * s;
+            let d = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 2.0 - DVec3::ONE;
+            let Some(hit) = g.intersect(&Ray::new(o, d), f64::INFINITY) else {
+                continue;
+            };
+            let origin = hit.flat_top_surface();
+            assert_eq!(origin, Some(hit.prim()), "a top-scene polygon");
+            // Away from the face and back into the box, grazing included.
+            let mut dir = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 2.0 - DVec3::ONE;
+            if rng.gen_range(0..8) == 0 {
+                dir -= hit.normal * dir.dot(hit.normal);
+            }
+            let r = hit.spawn_ray(dir);
+            let all = g.intersect(&r, f64::INFINITY);
+            let skipping = g.intersect_except(&r, f64::INFINITY, origin);
+            assert_eq!(
+                all.as_ref().map(|h| (h.prim(), h.t)),
+                skipping.as_ref().map(|h| (h.prim(), h.t)),
+                "scale {s}"
+            );
+            assert!(all.is_none_or(|h| h.prim() != hit.prim()));
+        }
+    }
+}
