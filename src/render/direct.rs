@@ -230,7 +230,7 @@ impl Tracer {
         }
         let mut trans = Rgb::WHITE;
         let mut clip = ClipSet::default();
-        for _ in 0..MAX_SHADOW_PASSES {
+        for pass in 0..MAX_SHADOW_PASSES {
             super::counter::count_ray();
             let found = world.geometry.intersect(&ray, reach);
             let Some(h) = found.as_ref() else {
@@ -265,6 +265,22 @@ impl Tracer {
                     ray = h.spawn_ray(dir);
                     reach -= h.t;
                     if reach <= 0.0 {
+                        return trans;
+                    }
+                    // Out of a solid (the far side of a glass ball) or through a polygon,
+                    // most rays see only their source from here: the any-hit query of the
+                    // first leg settles them without the walk's hit; anything else in reach
+                    // takes the walk as before. (Entering a solid, the far side is always
+                    // in the way, so the query is not tried.)
+                    let leaving = h.flat_top_surface();
+                    let exit = !h.front || leaving.is_some();
+                    if exit
+                        && pass + 1 < MAX_SHADOW_PASSES
+                        && !world
+                            .geometry
+                            .occluded_except(&ray, reach, src.prim, leaving)
+                    {
+                        super::counter::count_ray();
                         return trans;
                     }
                 }
