@@ -73,7 +73,7 @@ struct MaterialTable {
     scene: Arc<Scene>,
     materials: Vec<Material>,
     /// Every modifier index that leads to a compiled material: one lookup per hit.
-    slots: IndexMap<Slot>,
+    slots: SlotMap,
 }
 
 /// Where a modifier leads: its material primitive, that material's place in
@@ -154,7 +154,7 @@ impl MaterialTable {
         let place: IndexMap<u32> = (targets.iter().enumerate())
             .map(|(k, &i)| (i, k as u32))
             .collect();
-        let slots = (t.resolved.iter())
+        let slots: IndexMap<Slot> = (t.resolved.iter())
             .filter_map(|(&m, &target)| {
                 let target = target?;
                 let material = *place.get(&target)?;
@@ -176,19 +176,88 @@ impl MaterialTable {
         Ok(MaterialTable {
             scene,
             materials,
-            slots,
+            slots: SlotMap::new(slots),
         })
     }
 
     fn lookup(&self, index: ObjIndex) -> Option<(Slot, &Material)> {
-        let slot = *self.slots.get(&index)?;
+        let slot = self.slots.get(index)?;
         Some((slot, self.materials.get(slot.material as usize)?))
     }
 
     /// Marks the slots whose chain needs no evaluation (`plain(modifier index)`).
     fn mark_plain(&mut self, plain: impl Fn(ObjIndex) -> bool) {
-        for (&m, slot) in self.slots.iter_mut() {
-            slot.plain = plain(m);
+        self.slots.for_each_mut(|m, slot| slot.plain = plain(m));
+    }
+}
+
+/// Modifier index -> [`Slot`]. An array indexed by the modifier when the indices are few
+/// enough to span (every scene whose modifiers come before most surfaces): a hit's lookup
+/// is then a bounds check and a load, where the hash map's probe cost about 2 % of a
+/// rendering. Scenes whose modifiers are spread over millions of primitives keep the map.
+#[derive(Debug)]
+enum SlotMap {
+    /// `material == NO_SLOT` marks an index with no slot.
+    Dense(Vec<Slot>),
+    Sparse(IndexMap<Slot>),
+}
+
+impl Default for SlotMap {
+    fn default() -> Self {
+        SlotMap::Dense(Vec::new())
+    }
+}
+
+/// [`Slot::material`] of an empty [`SlotMap::Dense`] entry.
+const NO_SLOT: u32 = u32::MAX;
+
+/// Largest span of modifier indices kept as an array whatever the slot count (12 bytes a
+/// place); beyond it the array may be at most 8 places a slot.
+const DENSE_SPAN: usize = 1 << 16;
+
+impl SlotMap {
+    fn new(slots: IndexMap<Slot>) -> SlotMap {
+        let span = slots.keys().map(|&m| m as usize + 1).max().unwrap_or(0);
+        if span > DENSE_SPAN && span / 8 > slots.len() {
+            return SlotMap::Sparse(slots);
+        }
+        let empty = Slot {
+            target: 0,
+            material: NO_SLOT,
+            plain: false,
+        };
+        let mut dense = vec![empty; span];
+        for (m, slot) in slots {
+            dense[m as usize] = slot;
+        }
+        SlotMap::Dense(dense)
+    }
+
+    #[inline]
+    fn get(&self, index: ObjIndex) -> Option<Slot> {
+        match self {
+            SlotMap::Dense(d) => d
+                .get(index as usize)
+                .copied()
+                .filter(|s| s.material != NO_SLOT),
+            SlotMap::Sparse(m) => m.get(&index).copied(),
+        }
+    }
+
+    fn for_each_mut(&mut self, mut f: impl FnMut(ObjIndex, &mut Slot)) {
+        match self {
+            SlotMap::Dense(d) => {
+                for (m, slot) in d.iter_mut().enumerate() {
+                    if slot.material != NO_SLOT {
+                        f(m as ObjIndex, slot);
+                    }
+                }
+            }
+            SlotMap::Sparse(map) => {
+                for (&m, slot) in map.iter_mut() {
+                    f(m, slot);
+                }
+            }
         }
     }
 }
@@ -869,5 +938,53 @@ mod tests {
             [true, true],
             "both kinds of chain were looked up"
         );
+    }
+
+    /// The array and the map behind a material table's slots answer alike, including for
+    /// indices past the array and with no slot.
+    #[test]
+    fn slot_map_dense_and_sparse_agree() {
+        let mut slots: IndexMap<Slot> = IndexMap::default();
+        for (m, material) in [(0u32, 0u32), (3, 1), (4, 1), (17, 2)] {
+            let plain = m % 2 == 0;
+            let target = m + 100;
+            slots.insert(
+                m,
+                Slot {
+                    target,
+                    material,
+                    plain,
+                },
+            );
+        }
+        let dense = SlotMap::new(slots.clone());
+        assert!(matches!(dense, SlotMap::Dense(_)));
+        let mut sparse_slots = slots.clone();
+        let far = (DENSE_SPAN as ObjIndex) * 64;
+        sparse_slots.insert(
+            far,
+            Slot {
+                target: 1,
+                material: 3,
+                plain: true,
+            },
+        );
+        let sparse = SlotMap::new(sparse_slots);
+        assert!(
+            matches!(sparse, SlotMap::Sparse(_)),
+            "a span of mostly holes stays a map"
+        );
+        for m in 0..40 {
+            let want = slots.get(&m).map(|s| (s.target, s.material, s.plain));
+            assert_eq!(dense.get(m).map(|s| (s.target, s.material, s.plain)), want);
+            assert_eq!(sparse.get(m).map(|s| (s.target, s.material, s.plain)), want);
+        }
+        assert!(dense.get(far).is_none());
+        assert_eq!(sparse.get(far).map(|s| s.material), Some(3));
+        let mut seen = Vec::new();
+        let mut d = dense;
+        d.for_each_mut(|m, _| seen.push(m));
+        seen.sort_unstable();
+        assert_eq!(seen, vec![0, 3, 4, 17]);
     }
 }

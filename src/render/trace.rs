@@ -100,6 +100,9 @@ pub struct Tracer {
     irrcache: Option<super::irrcache::IrradianceCache>,
     /// The scene has mists: shadow rays look for their boundaries (`medium.rs`).
     pub(crate) has_mist: bool,
+    /// The ambient value past the last bounce is exactly zero (`-av 0 0 0`, no `-aw`
+    /// averaging): hits there need no ambient lobes at all.
+    zero_ambient_fallback: bool,
 }
 
 impl Tracer {
@@ -137,6 +140,9 @@ impl Tracer {
         let scene_size = if diagonal.is_finite() { diagonal } else { 0.0 };
         let irrcache = super::irrcache::IrradianceCache::for_params(&params, b.min, b.max);
         let has_mist = crate::photon::volume::world_has_mist(&world);
+        let a = &params.ambient;
+        let zero_ambient_fallback =
+            a.value.iter().all(|v| *v == 0.0 && v.is_sign_positive()) && a.value_weight <= 0;
         let mut tracer = Tracer {
             world,
             params,
@@ -149,6 +155,7 @@ impl Tracer {
             relays: Default::default(),
             irrcache,
             has_mist,
+            zero_ambient_fallback,
         };
         tracer.relays = tracer.build_relays();
         tracer
@@ -234,6 +241,18 @@ impl Tracer {
         self.radiance_within(ray, st, rng, st.aft)
     }
 
+    /// [`Tracer::radiance`] of the ray leaving `hit` along `dir` (spawned off it): the
+    /// polygon it leaves, which it cannot meet again, is not tested.
+    pub(crate) fn radiance_leaving(
+        &self,
+        hit: &Hit,
+        dir: DVec3,
+        st: &RayState,
+        rng: &mut SampleRng,
+    ) -> (Rgb, f64) {
+        self.radiance_from(hit.spawn_ray(dir), st, rng, st.aft, hit.flat_top_surface())
+    }
+
     /// [`Tracer::radiance`] seeing nothing beyond `aft` along the ray and the surfaces it
     /// passes straight through (the view's aft clipping plane, RADIANCE's `rmax`): black
     /// when nothing is hit before it.
@@ -244,6 +263,19 @@ impl Tracer {
         rng: &mut SampleRng,
         aft: f64,
     ) -> (Rgb, f64) {
+        self.radiance_from(ray, st, rng, aft, None)
+    }
+
+    /// [`Tracer::radiance_within`] of a ray spawned off the polygon `leaving` (see
+    /// [`Hit::flat_top_surface`]), which its first intersection passes over.
+    fn radiance_from(
+        &self,
+        ray: Ray,
+        st: &RayState,
+        rng: &mut SampleRng,
+        aft: f64,
+        mut leaving: Option<ObjIndex>,
+    ) -> (Rgb, f64) {
         let mut ray = ray;
         let mut travelled = 0.0;
         let mut clip = Clipping {
@@ -253,11 +285,14 @@ impl Tracer {
         // The medium along the ray, and the segments travelled in a medium (folded into
         // the value once it is known, `medium.rs`).
         let mut medium = st.medium.clone();
+        // Only crossing a mist changes the medium: until then it is the state's, and the
+        // comparison below (seven floats) can be skipped.
+        let mut medium_changed = false;
         let mut segments: Vec<Segment> = Vec::new();
         for _ in 0..MAX_PASSES {
             super::counter::count_ray();
             // Borrowed, not moved out: a hit is a few hundred bytes.
-            let found = self.world.geometry.intersect(&ray, aft - travelled);
+            let found = (self.world.geometry).intersect_except(&ray, aft - travelled, leaving);
             let Some(hit) = found.as_ref() else {
                 if aft.is_finite() {
                     // Nothing nearer than the aft plane: black, seen through the medium.
@@ -276,6 +311,7 @@ impl Tracer {
                 travelled += hit.t;
                 self.push_segment(&mut segments, &ray, hit.t, &medium);
                 ray = hit.spawn_ray(ray.dir);
+                leaving = hit.flat_top_surface();
                 continue;
             }
             let frame = shading_frame(hit, ray.dir);
@@ -299,9 +335,11 @@ impl Tracer {
                     let mist = patterned.as_ref().unwrap_or(mist);
                     let before = medium.clone();
                     let fixed = self.cross_mist(&mut medium, mist, frame.front());
+                    medium_changed = true;
                     self.push_segment(&mut segments, &ray, hit.t, &fixed.unwrap_or(before));
                     travelled += hit.t;
                     ray = hit.spawn_ray(ray.dir);
+                    leaving = hit.flat_top_surface();
                     continue;
                 }
             }
@@ -319,11 +357,14 @@ impl Tracer {
                     break;
                 };
                 // Rays spawned here inherit the clip set the ray has reached.
-                let here = (clip.set != st.clip || medium != st.medium).then(|| RayState {
-                    clip: clip.set.clone(),
-                    medium: medium.clone(),
-                    ..st.clone()
-                });
+                let here =
+                    (clip.set != st.clip || (medium_changed && medium != st.medium)).then(|| {
+                        RayState {
+                            clip: clip.set.clone(),
+                            medium: medium.clone(),
+                            ..st.clone()
+                        }
+                    });
                 let st_here = here.as_ref().unwrap_or(st);
                 match self.shade_entry(e, hit, &frame, st_here, rng, &mut clip) {
                     Outcome::Alternate(i) => {
@@ -351,6 +392,7 @@ impl Tracer {
                 Outcome::Pass | Outcome::Alternate(_) => {
                     travelled += hit.t;
                     ray = hit.spawn_ray(ray.dir);
+                    leaving = hit.flat_top_surface();
                 }
             }
         }
@@ -516,14 +558,23 @@ impl Tracer {
                 },
                 eye_dist: st.eye_dist,
             };
-            let (v, len) = self.radiance(hit.spawn_ray(r.dir), &child, rng);
+            let (v, len) = self.radiance_leaving(hit, r.dir, &child, rng);
             value += v * r.weight * (r.adjust * scale);
             if !r.kind.is_sampled() && r.weight.bright() > strongest {
                 strongest = r.weight.bright();
                 extra = len;
             }
         }
-        let lobes = shade.ambient();
+        // Past the last bounce (and without photon maps) the ambient value is the `-av`
+        // fallback; when that is zero, adding it would change nothing, so the lobes are not
+        // even made (a tenth of the shading of every ambient ray's hit).
+        let a = &self.params.ambient;
+        let past_bounces = st.ambient_depth >= a.bounces || a.divisions <= 0;
+        let lobes = if past_bounces && self.zero_ambient_fallback && self.photon_maps.is_none() {
+            Default::default()
+        } else {
+            shade.ambient()
+        };
         if !lobes.is_empty() {
             let excluded = self.ambient_excluded(hit, entry);
             for lobe in lobes.iter() {
