@@ -305,28 +305,25 @@ impl Level {
                         search,
                     };
                     let t = &mut t_best;
-                    if v.search.any {
-                        match box_ray.octant() {
-                            0 => f.traverse_any_in::<false, false, false>(&box_ray, t, &mut v),
-                            1 => f.traverse_any_in::<true, false, false>(&box_ray, t, &mut v),
-                            2 => f.traverse_any_in::<false, true, false>(&box_ray, t, &mut v),
-                            3 => f.traverse_any_in::<true, true, false>(&box_ray, t, &mut v),
-                            4 => f.traverse_any_in::<false, false, true>(&box_ray, t, &mut v),
-                            5 => f.traverse_any_in::<true, false, true>(&box_ray, t, &mut v),
-                            6 => f.traverse_any_in::<false, true, true>(&box_ray, t, &mut v),
-                            _ => f.traverse_any_in::<true, true, true>(&box_ray, t, &mut v),
-                        }
-                        return;
+                    // The walk `$walk` with the octant's constant box planes.
+                    macro_rules! by_octant {
+                        ($walk:ident) => {
+                            match box_ray.octant() {
+                                0 => f.$walk::<false, false, false>(&box_ray, t, &mut v),
+                                1 => f.$walk::<true, false, false>(&box_ray, t, &mut v),
+                                2 => f.$walk::<false, true, false>(&box_ray, t, &mut v),
+                                3 => f.$walk::<true, true, false>(&box_ray, t, &mut v),
+                                4 => f.$walk::<false, false, true>(&box_ray, t, &mut v),
+                                5 => f.$walk::<true, false, true>(&box_ray, t, &mut v),
+                                6 => f.$walk::<false, true, true>(&box_ray, t, &mut v),
+                                _ => f.$walk::<true, true, true>(&box_ray, t, &mut v),
+                            }
+                        };
                     }
-                    match box_ray.octant() {
-                        0 => f.traverse_in::<false, false, false>(&box_ray, t, &mut v),
-                        1 => f.traverse_in::<true, false, false>(&box_ray, t, &mut v),
-                        2 => f.traverse_in::<false, true, false>(&box_ray, t, &mut v),
-                        3 => f.traverse_in::<true, true, false>(&box_ray, t, &mut v),
-                        4 => f.traverse_in::<false, false, true>(&box_ray, t, &mut v),
-                        5 => f.traverse_in::<true, false, true>(&box_ray, t, &mut v),
-                        6 => f.traverse_in::<false, true, true>(&box_ray, t, &mut v),
-                        _ => f.traverse_in::<true, true, true>(&box_ray, t, &mut v),
+                    if v.search.any {
+                        by_octant!(traverse_any_in);
+                    } else {
+                        by_octant!(traverse_in);
                     }
                 }
                 Index::Tree(tree) => tree.traverse(&box_ray, &mut t_best, |range, t| {

@@ -1,6 +1,9 @@
 //! Indirect diffuse light (RADIANCE's ambient calculation without its irradiance cache):
-//! the hemisphere of each ambient lobe is sampled by cosine-weighted rays stratified as
-//! RADIANCE divides it (`sin^2(theta)` by `phi`). A primary ray's hit takes about `-ad` rays;
+//! the hemisphere of each ambient lobe is sampled by cosine-weighted rays, one in each
+//! division of a square grid mapped onto it as RADIANCE 5+ divides it
+//! (`sampling::square_cosine`); each division draws from a stream of its own, so where
+//! the rays cannot reach the irradiance cache the rows are traced in parallel with the
+//! same result. A primary ray's hit takes about `-ad` rays;
 //! deeper hits take `-ad` times the shaded ray's weight, and each sample ray carries the
 //! lobe's coefficient divided by the number of samples, so `-lw` ends deep bounces as in
 //! RADIANCE (`-aa 0`). Beyond `-ab` bounces, or when every sample falls below the weight

@@ -1,7 +1,10 @@
 //! A set of records with a spatial index: an octree over the scene cube in which each
-//! record sits at the deepest node that is still at least as large as its reach, so a
-//! lookup visits only the nodes whose box, grown by its own size, holds the point
-//! (RADIANCE's ambient tree: the reach is `-aa` times the larger radius).
+//! record sits at the deepest node that is still at least as large as its reach
+//! (RADIANCE's ambient tree: the reach is `-aa` times the larger radius). Each node also
+//! keeps the box in which its subtree's records can be valid and which of its children
+//! hold any, and lists its records with what rejects most of them (level, position,
+//! reach), so a lookup enters only the nodes that may serve its point and reads a whole
+//! record only when it may.
 
 use super::record::{Query, Record};
 use crate::material::Rgb;

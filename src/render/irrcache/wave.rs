@@ -44,8 +44,10 @@
 //! per stage in the same order. The stages come from a driver closure on the calling
 //! thread, handed each stage's results once it is merged; since threads take units of any
 //! stage given (within the lookahead), they go on with the next stages while one ends.
-//! The calling thread runs units too and waits (on a condition variable) only when it has
-//! neither a stage to hand back nor a unit it may start; spawned workers never wait.
+//! The calling thread runs units too; when it has neither a stage to hand back nor a unit
+//! it may start, it helps with the pool's other work (a unit's hemisphere rows, traced in
+//! parallel) and else waits on a condition variable, waking now and then to look for such
+//! work; spawned workers never wait.
 //!
 //! A unit's new records and counters (records made, lookups interpolated) live in a
 //! thread-local stack of [`UnitScope`]s while it runs (a stack, so a unit nested inside
