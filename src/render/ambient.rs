@@ -85,8 +85,7 @@ impl Tracer {
         excluded: bool,
         rng: &mut SampleRng,
     ) -> Rgb {
-        let a = &self.params().ambient;
-        if excluded || st.ambient_depth >= a.bounces || a.divisions <= 0 {
+        if excluded || self.ambient_ends_at(st.ambient_depth) {
             return self.ambient_fallback();
         }
         let Some(cache) = self.irradiance_cache() else {
@@ -343,6 +342,13 @@ impl Tracer {
 }
 
 impl Tracer {
+    /// Whether hits at ambient depth `depth` take `-av` instead of sampling (beyond
+    /// `-ab`, or no divisions at all).
+    pub(super) fn ambient_ends_at(&self, depth: i32) -> bool {
+        let a = &self.params().ambient;
+        depth >= a.bounces || a.divisions <= 0
+    }
+
     /// Whether the sample rays of a hemisphere at `st` can be traced side by side: no
     /// irradiance cache, or one their hits cannot reach (they end beyond `-ab`, or at the
     /// global photon map's lookups) and `-aw` does not read.
@@ -351,8 +357,8 @@ impl Tracer {
         if self.irradiance_cache().is_none() {
             return true;
         }
-        let beyond =
-            st.ambient_depth + 1 >= a.bounces || self.photon_maps().is_some_and(|m| m.has_global());
+        let beyond = self.ambient_ends_at(st.ambient_depth + 1)
+            || self.photon_maps().is_some_and(|m| m.has_global());
         beyond && a.value_weight <= 0
     }
 

@@ -76,8 +76,8 @@ impl Tracer {
             count_rays(|| {
                 let mut rng = stream(seed, SUPER_SAMPLE_DOMAIN, k as u64);
                 let mut sum = strata.values[k];
+                let cell = (k / ns, k % ns, ns);
                 for _ in 0..n {
-                    let cell = (k / ns, k % ns, ns);
                     if let Some((v, _, _)) = self.ambient_sample(
                         hit,
                         lobe,
@@ -104,13 +104,8 @@ impl Tracer {
             rays += traced;
         }
         add_rays(rays);
-        extra_traced(&cells)
+        cells.iter().map(|&(_, n)| n).sum()
     }
-}
-
-/// Samples the shares asked for.
-fn extra_traced(cells: &[(usize, usize)]) -> usize {
-    cells.iter().map(|&(_, n)| n).sum()
 }
 
 /// Sample-stream domain of the super-samples.

@@ -568,8 +568,7 @@ impl Tracer {
         // Past the last bounce (and without photon maps) the ambient value is the `-av`
         // fallback; when that is zero, adding it would change nothing, so the lobes are not
         // even made (a tenth of the shading of every ambient ray's hit).
-        let a = &self.params.ambient;
-        let past_bounces = st.ambient_depth >= a.bounces || a.divisions <= 0;
+        let past_bounces = self.ambient_ends_at(st.ambient_depth);
         let lobes = if past_bounces && self.zero_ambient_fallback && self.photon_maps.is_none() {
             Default::default()
         } else {

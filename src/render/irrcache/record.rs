@@ -104,9 +104,11 @@ impl Record {
         self.normal.cross(self.u)
     }
 
-    /// The distance from the record beyond which it is never accepted at `accuracy`.
+    /// The distance from the record beyond which it is never accepted at `accuracy`:
+    /// `accuracy` times the larger radius (the elliptical distance of [`Record::weight_at`]
+    /// is at least the plain distance over it).
     pub fn reach(&self, accuracy: f64) -> f64 {
-        accuracy * self.radii[1]
+        accuracy * self.radii[0].max(self.radii[1])
     }
 
     /// The interpolation weight of this record at `q`, or `None` when it is not valid
@@ -118,10 +120,9 @@ impl Record {
             return None;
         }
         let delta = q.position - self.position;
-        // Most records a lookup meets are too far: the elliptical distance below is at
-        // least |delta| / the larger radius (u, v and the normal are orthonormal), so
-        // this rejects only records the exact test would, and costs a fraction of it.
-        let far = self.radii[0].max(self.radii[1]) * q.accuracy;
+        // Most records a lookup meets are too far: beyond the reach (u, v and the normal
+        // are orthonormal) the exact test below rejects them too, at a few times the cost.
+        let far = self.reach(q.accuracy);
         if delta.length_squared() > far * far * (1.0 + PRETEST_SLACK) {
             return None;
         }

@@ -134,9 +134,9 @@ impl Store {
             self.log_count += 1;
         }
         let pos = record.position;
-        // Where the record can be valid: within `accuracy` times its larger radius (see
-        // `Record::weight_at`'s pre-test), with the pre-test's slack and then some.
-        let far = record.radii[0].max(record.radii[1]) * self.accuracy * (1.0 + 1e-5);
+        // Where the record can be valid: within its reach (see `Record::weight_at`'s
+        // pre-test), with the pre-test's slack and then some.
+        let far = reach * (1.0 + 1e-5);
         let (lo, hi) = (pos - DVec3::splat(far), pos + DVec3::splat(far));
         let item = Item {
             id,
