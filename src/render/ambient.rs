@@ -34,15 +34,16 @@
 
 use super::counter::{add_rays, count_rays};
 use super::irrcache::{
-    estimate, mesh_terms, Hemisphere, IrradianceCache, Made, MadeKey, Record, SampleMesh,
-    AVERAGE_REFLECTANCE,
+    estimate, mesh_terms, occluded_sectors, Hemisphere, IrradianceCache, Made, MadeKey, Record,
+    SampleMesh, SampleRing, AVERAGE_REFLECTANCE,
 };
 use super::supersample::Strata;
 use super::trace::{RayState, Tracer};
 use super::tracer::RayTracer;
 use crate::geom::Hit;
-use crate::material::{AmbientLobe, Rgb, FTINY};
+use crate::material::{AmbientLobe, Material, Rgb, ShadowHit, FTINY};
 use crate::sampling::{basis, square_cosine_in, stream, SampleRng};
+use glam::DVec3;
 use rand::Rng;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -93,11 +94,38 @@ impl Tracer {
                 .sampled_ambient(hit, lobe, st, rng)
                 .unwrap_or_else(|| self.ambient_fallback());
         };
-        if let Some(v) = cache.lookup(hit.point, lobe.normal, st.ambient_depth, st.weight) {
+        let blocked = |target| self.opaque_between(hit, target);
+        let found = cache.lookup(
+            hit.point,
+            lobe.normal,
+            st.ambient_depth,
+            st.weight,
+            &blocked,
+        );
+        if let Some(v) = found {
             return v;
         }
         self.new_record(cache, hit, lobe, st, rng)
             .unwrap_or_else(|| self.ambient_fallback())
+    }
+
+    /// Whether an opaque surface stands between `hit` and `target`: a cache record that
+    /// may leak to the hit is not used then (`irrcache`'s occluded sectors). Surfaces that
+    /// let light through (glass, trans, antimatter, mist boundaries) do not count, as in
+    /// RADIANCE. Counted as a ray.
+    fn opaque_between(&self, hit: &Hit, target: DVec3) -> bool {
+        super::counter::count_ray();
+        let world = self.world();
+        let (ray, reach) = hit.spawn_ray_to(target);
+        let opaque = |h: &Hit| {
+            let Some(entry) = world.material_plain(h.material).0 else {
+                return false;
+            };
+            let frame = crate::world::shading_frame(h, ray.dir);
+            matches!(entry.material.shadow(&frame), ShadowHit::Blocked)
+                || matches!(entry.material, Material::Emitter(_))
+        };
+        world.geometry.occluded_filtered(&ray, reach, &opaque)
     }
 
     /// `-av`, averaged with the cached values by `-aw`.
@@ -220,6 +248,16 @@ impl Tracer {
                 record_weight,
             );
             if radii[0] > FTINY && radii.iter().all(|r| r.is_finite()) {
+                let occluded = occluded_sectors(&SampleRing {
+                    origin: hit.point,
+                    u,
+                    v: lobe.normal.cross(u),
+                    radii,
+                    accuracy: settings.accuracy,
+                    ns,
+                    points: &points,
+                    distances: &pass.distances,
+                });
                 record = Some(Record {
                     position: hit.point,
                     normal: lobe.normal,
@@ -230,6 +268,7 @@ impl Tracer {
                     dir_gradient: e.dir_gradient,
                     level: st.ambient_depth,
                     weight: record_weight,
+                    occluded,
                 });
             }
         }

@@ -564,3 +564,56 @@ fn a_rerun_unit_replays_its_first_attempts_records_bit_for_bit() {
     assert_eq!(plain, forced);
     assert!(replayed > 0, "a rerun took over a record");
 }
+
+#[test]
+fn cached_irradiance_does_not_leak_out_of_a_closed_sphere() {
+    // Sensors facing up in pairs across the wall of a closed grey sphere in a lamp-lit
+    // room, 0.2 below its centre: inside it is black, outside the lamp (below the
+    // sensors' horizon) lights them through the room only. The record made 3 mm inside
+    // the wall is valid, by its radii, 3 mm outside, where it would stand in with its
+    // black; its occluded sectors send such lookups to a test ray, which finds the wall.
+    // Every outside sensor must read at least half of its uncached value: both estimates
+    // are within a few percent (1024 and -ad 256 divisions), a leak reads nearly nothing.
+    let w = world(
+        "void plastic grey 0 0 5 .6 .6 .6 0 0\n\
+         void light lamp 0 0 3 100 100 100\n\
+         grey polygon floor 0 0 12 -5 -5 0  5 -5 0  5 5 0  -5 5 0\n\
+         grey polygon ceiling 0 0 12 -5 -5 4  -5 5 4  5 5 4  5 -5 4\n\
+         grey polygon w1 0 0 12 -5 -5 0  -5 5 0  -5 5 4  -5 -5 4\n\
+         grey polygon w2 0 0 12 5 -5 0  5 -5 4  5 5 4  5 5 0\n\
+         grey polygon w3 0 0 12 -5 -5 0  -5 -5 4  5 -5 4  5 -5 0\n\
+         grey polygon w4 0 0 12 -5 5 0  5 5 0  5 5 4  -5 5 4\n\
+         grey sphere ball 0 0 4 0 0 1 1\n\
+         lamp sphere bulb 0 0 4 3 0 0.3 0.2\n",
+    );
+    // The wall's radius at z = 0.8, and 24 azimuths, each inside then outside.
+    let wall = (1.0f64 - 0.04).sqrt();
+    let sensors: Vec<(u64, DVec3)> = (0..48u64)
+        .map(|k| {
+            let a = (k / 2) as f64 * (2.0 * PI / 24.0);
+            let r = wall + if k % 2 == 0 { -0.003 } else { 0.003 };
+            (k, DVec3::new(r * a.cos(), r * a.sin(), 0.8))
+        })
+        .collect();
+    let mut cached = RenderParams::rtrace_defaults();
+    cached.ambient.bounces = 1;
+    cached.ambient.divisions = 256;
+    cached.ambient.super_samples = 64;
+    let t = Tracer::new(w.clone(), cached.clone());
+    let cache = t.irradiance_cache().expect("a cache at -aa .1");
+    let values = super::irrcache::run_units(Some(cache), &sensors, 2, 4, |&(i, p)| {
+        t.irradiance(p, DVec3::Z, &req(i)).bright()
+    });
+    let mut uncached = cached;
+    uncached.ambient.accuracy = 0.0;
+    uncached.ambient.divisions = 1024;
+    let u = Tracer::new(w, uncached);
+    for (&(i, p), &v) in sensors.iter().zip(&values) {
+        let want = u.irradiance(p, DVec3::Z, &req(i)).bright();
+        if i % 2 == 0 {
+            assert!(v < 1e-9 && want < 1e-9, "inside at {p}: {v}, {want}");
+        } else {
+            assert!(v > 0.5 * want, "outside at {p}: {v} against {want}");
+        }
+    }
+}

@@ -6,11 +6,11 @@
 //! | bytes | content |
 //! |-------|---------|
 //! | 8     | magic `RPIRRCAC` |
-//! | 4     | format version (`2`; version 1 held the classic one-radius records) |
+//! | 4     | format version (`3`; version 2 lacked the occluded sectors, version 1 held the classic one-radius records) |
 //! | 4     | header length `h` |
 //! | h     | header text (UTF-8; the options the records were made with, informative) |
 //! | 8     | record count `n` |
-//! | 172 n | records: position, normal, value (RGB), radii (2), `u` direction, translational and rotational gradient, weight (21 `f64`), level (`i32`) |
+//! | 176 n | records: position, normal, value (RGB), radii (2), `u` direction, translational and rotational gradient, weight (21 `f64`), level (`i32`), occluded sectors (`u32` mask) |
 //! | 8     | FNV-1a 64 checksum of every byte before it |
 //!
 //! Files are written beside their destination and renamed into place.
@@ -21,9 +21,9 @@ use glam::DVec3;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"RPIRRCAC";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 const REALS: usize = 21;
-const RECORD_BYTES: usize = REALS * 8 + 4;
+const RECORD_BYTES: usize = REALS * 8 + 8;
 /// Longest header text accepted (a guard against reading a wrong file as a header).
 const MAX_HEADER: usize = 1 << 20;
 
@@ -41,8 +41,8 @@ pub enum CacheFileError {
     #[error("ambient file {path}: format version {found} (this program reads version {VERSION})")]
     Version { path: PathBuf, found: u32 },
     #[error(
-        "ambient file {path}: written by an older version of this program (format {found}, \
-         one-radius records; this program reads version {VERSION}): delete it to start afresh"
+        "ambient file {path}: written by an older version of this program (format {found}; \
+         this program reads version {VERSION}): delete it to start afresh"
     )]
     OlderVersion { path: PathBuf, found: u32 },
     #[error("ambient file {path}: truncated ({found} bytes, expected {expected})")]
@@ -104,6 +104,7 @@ pub fn encode(header: &str, records: &[Record]) -> Vec<u8> {
             out.extend_from_slice(&x.to_le_bytes());
         }
         out.extend_from_slice(&r.level.to_le_bytes());
+        out.extend_from_slice(&r.occluded.to_le_bytes());
     }
     let sum = checksum(&out);
     out.extend_from_slice(&sum.to_le_bytes());
@@ -170,6 +171,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Record>, CacheFileError> 
         let o = body + index * RECORD_BYTES;
         let x: Vec<f64> = (0..REALS).map(|k| f64_at(o + 8 * k)).collect();
         let level = u32_at(o + REALS * 8).unwrap_or(0) as i32;
+        let occluded = u32_at(o + REALS * 8 + 4).unwrap_or(0);
         let r = Record {
             position: DVec3::new(x[0], x[1], x[2]),
             normal: DVec3::new(x[3], x[4], x[5]),
@@ -180,6 +182,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Record>, CacheFileError> 
             dir_gradient: DVec3::new(x[17], x[18], x[19]),
             level,
             weight: x[20],
+            occluded,
         };
         let finite = x.iter().all(|v| v.is_finite());
         if !finite || r.radii[0] <= 0.0 || r.radii[1] <= 0.0 || level < 0 {

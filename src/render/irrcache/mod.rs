@@ -23,6 +23,7 @@
 mod file;
 mod gradient;
 mod hessian;
+mod occluders;
 mod record;
 mod replay;
 mod store;
@@ -31,6 +32,7 @@ mod wave;
 pub use file::CacheFileError;
 pub(crate) use gradient::{estimate, Hemisphere};
 pub use hessian::{mesh_terms, HessianRadii, MeshTerms, SampleMesh};
+pub use occluders::{occluded_sectors, SampleRing};
 pub use record::{Query, Record};
 pub use replay::{Made, MadeKey};
 #[cfg(test)]
@@ -231,8 +233,17 @@ impl IrradianceCache {
     }
 
     /// The interpolated value at `position` (unit `normal`) for a ray of ambient depth
-    /// `level` and `weight`, or `None` when no record is valid there.
-    pub fn lookup(&self, position: DVec3, normal: DVec3, level: i32, weight: f64) -> Option<Rgb> {
+    /// `level` and `weight`, or `None` when no record is valid there. `blocked(target)`:
+    /// whether the way from `position` to `target` is blocked, for records that may leak
+    /// (see `occluders`).
+    pub fn lookup(
+        &self,
+        position: DVec3,
+        normal: DVec3,
+        level: i32,
+        weight: f64,
+        blocked: &dyn Fn(DVec3) -> bool,
+    ) -> Option<Rgb> {
         let q = Query::new(
             position,
             normal,
@@ -242,13 +253,13 @@ impl IrradianceCache {
             self.settings.min_radius,
         );
         let global = self.read();
-        let mut sum = global.sum(&q, true);
+        let mut sum = global.sum(&q, true, blocked);
         // Inside a unit: its own records, its lookup log and counters (see `wave`).
         let in_unit = wave::with_unit(self.id, |unit| {
             if !unit.note_lookup(&q, global.records()) {
                 return false; // doomed: the unit will be rerun
             }
-            let s = unit.store.sum(&q, true);
+            let s = unit.store.sum(&q, true, blocked);
             sum.value += s.value;
             sum.weight += s.weight;
             unit.interpolated += (sum.weight > FTINY) as u64;

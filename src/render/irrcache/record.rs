@@ -2,6 +2,7 @@
 //! nearby point (RADIANCE 5+'s anisotropic records: an ellipse of validity from the
 //! hemisphere's Hessian, hat-function weights, gradient extrapolation).
 
+use super::occluders::sector_of;
 use crate::material::Rgb;
 use glam::DVec3;
 use std::f64::consts::PI;
@@ -35,6 +36,9 @@ pub struct Record {
     /// Ray weight the record was computed for (a record serves rays of at most 1/0.9
     /// times this weight at its own level).
     pub weight: f64,
+    /// Sectors of azimuth (from `u` towards `v`) cut by a surface inside the ellipse: a
+    /// lookup lying in one of them from the record does not use it (see `occluders`).
+    pub occluded: u32,
 }
 
 /// Where a lookup stands: the point, its normal, its ambient depth and ray weight.
@@ -98,6 +102,9 @@ fn max_angle(accuracy: f64, weight: f64) -> f64 {
 /// exact test would reject.
 const PRETEST_SLACK: f64 = 1e-6;
 
+/// `tan(20 degrees)`: the climb of a leak test ray (see [`Record::leak_target`]).
+const LEAK_TEST_SLOPE: f64 = 0.363_970_234_266_202_4;
+
 impl Record {
     /// The `v` tangent, along the larger radius.
     pub fn v(&self) -> DVec3 {
@@ -158,6 +165,27 @@ impl Record {
         Some(w)
     }
 
+    /// Whether `q` lies in one of the record's occluded sectors: then the record serves it
+    /// only if nothing opaque stands between them ([`Record::leak_target`]).
+    pub fn may_leak_to(&self, q: &Query) -> bool {
+        if self.occluded == 0 {
+            return false;
+        }
+        let delta = q.position - self.position;
+        self.occluded & (1 << sector_of(delta.dot(self.u), delta.dot(self.v()))) != 0
+    }
+
+    /// Where the test ray of a possible leak from a lookup at `position` aims: above the
+    /// record, so that the ray climbs at 20 degrees over the record's plane and clears
+    /// the small things near it (the test is for walls, not for the clutter the
+    /// record's value already includes).
+    pub fn leak_target(&self, position: DVec3) -> DVec3 {
+        let delta = self.position - position;
+        let ahead = (-delta.dot(self.normal)).max(0.0);
+        let across = (delta - self.normal * delta.dot(self.normal)).length();
+        self.position + self.normal * (ahead + across * LEAK_TEST_SLOPE)
+    }
+
     /// The record's value moved to `position` with normal `normal` by its gradients
     /// (`with_gradients` false: the plain value, for comparison); `None` where the
     /// gradients would scale it to (nearly) nothing.
@@ -191,6 +219,7 @@ mod tests {
             dir_gradient: DVec3::ZERO,
             level: 0,
             weight: 1.0,
+            occluded: 0,
         }
     }
 

@@ -184,13 +184,15 @@ impl Store {
 
     /// The weighted sum of the records valid at `q` (with or without their gradients).
     /// Only records whose `weight_at(q)` is `Some` add a term (`wave` validates
-    /// speculative units by that test).
-    pub fn sum(&self, q: &Query, with_gradients: bool) -> Sum {
+    /// speculative units by that test), and of those, one that may leak to `q`
+    /// ([`Record::may_leak_to`]) only when `blocked(target)` is false: whether something
+    /// opaque stands on the way from the lookup point to that point.
+    pub fn sum(&self, q: &Query, with_gradients: bool, blocked: &dyn Fn(DVec3) -> bool) -> Sum {
         // The bounds and items' reach are the store's accuracy's.
         debug_assert!(q.accuracy() <= self.accuracy, "a lookup at a looser -aa");
         let mut sum = Sum::default();
         if self.nodes[0].may_serve(q.position) {
-            self.visit(0, q, with_gradients, &mut sum);
+            self.visit(0, q, with_gradients, blocked, &mut sum);
         }
         sum
     }
@@ -198,7 +200,14 @@ impl Store {
     /// Adds the terms of `node`'s records (the node may serve the point) and then of its
     /// children's, in child order; a subtree that cannot serve the point is skipped: it
     /// would add no term.
-    fn visit(&self, node: usize, q: &Query, grad: bool, sum: &mut Sum) {
+    fn visit(
+        &self,
+        node: usize,
+        q: &Query,
+        grad: bool,
+        blocked: &dyn Fn(DVec3) -> bool,
+        sum: &mut Sum,
+    ) {
         let n = &self.nodes[node];
         for item in &n.items {
             if item.level > q.level || item.far2 < (q.position - item.position).length_squared() {
@@ -208,6 +217,9 @@ impl Store {
             let Some(w) = r.weight_at(q) else {
                 continue;
             };
+            if r.may_leak_to(q) && blocked(r.leak_target(q.position)) {
+                continue;
+            }
             if let Some(v) = r.extrapolate(q.position, q.normal, grad) {
                 sum.value += v * w;
                 sum.weight += w;
@@ -220,7 +232,7 @@ impl Store {
                 live &= live - 1;
                 let kid = kids as usize + i;
                 if self.nodes[kid].may_serve(q.position) {
-                    self.visit(kid, q, grad, sum);
+                    self.visit(kid, q, grad, blocked, sum);
                 }
             }
         }
@@ -243,6 +255,7 @@ mod tests {
             dir_gradient: DVec3::ZERO,
             level: 0,
             weight: 1.0,
+            occluded: 0,
         }
     }
 
@@ -263,7 +276,7 @@ mod tests {
                 0.2,
                 0.01,
             );
-            let tree = store.sum(&q, true);
+            let tree = store.sum(&q, true, &|_| false);
             let (mut v, mut w) = (0.0, 0.0);
             for r in store.records() {
                 if let Some(x) = r.weight_at(&q) {

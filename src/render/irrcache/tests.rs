@@ -17,6 +17,7 @@ fn record(p: DVec3, v: f64, radius: f64) -> Record {
         dir_gradient: DVec3::new(0.0, -0.02, 0.0),
         level: 0,
         weight: 1.0,
+        occluded: 0,
     }
 }
 
@@ -76,13 +77,15 @@ fn ambient_resolution_sets_the_radius_limits() {
 #[test]
 fn lookup_needs_a_record_within_the_accuracy() {
     let cache = IrradianceCache::new(settings(0.2, 64));
-    assert!(cache.lookup(DVec3::splat(5.0), DVec3::Z, 0, 1.0).is_none());
+    assert!(cache
+        .lookup(DVec3::splat(5.0), DVec3::Z, 0, 1.0, &|_| false)
+        .is_none());
     cache.insert(record(DVec3::splat(5.0), 2.0, 1.0));
-    let v = cache.lookup(DVec3::new(5.1, 5.0, 5.0), DVec3::Z, 0, 1.0);
+    let v = cache.lookup(DVec3::new(5.1, 5.0, 5.0), DVec3::Z, 0, 1.0, &|_| false);
     // Extrapolated by the translational gradient: 2 (1 + 0.01 * 0.1).
     assert!((v.unwrap().avg() - 2.002).abs() < 1e-12);
     assert!(cache
-        .lookup(DVec3::new(5.3, 5.0, 5.0), DVec3::Z, 0, 1.0)
+        .lookup(DVec3::new(5.3, 5.0, 5.0), DVec3::Z, 0, 1.0, &|_| false)
         .is_none());
     let stats = cache.stats();
     assert_eq!(
@@ -144,6 +147,7 @@ fn gradients_interpolate_a_linearly_lit_plane_better() {
             dir_gradient: e.dir_gradient,
             level: 0,
             weight: 1.0,
+            occluded: 0,
         });
     }
     let (mut with, mut without, mut n) = (0.0, 0.0, 0);
@@ -158,8 +162,8 @@ fn gradients_interpolate_a_linearly_lit_plane_better() {
             s.min_radius,
         );
         let truth = a + b * x;
-        let g = store.sum(&q, true);
-        let p = store.sum(&q, false);
+        let g = store.sum(&q, true, &|_| false);
+        let p = store.sum(&q, false, &|_| false);
         if g.weight <= 0.0 {
             continue;
         }
@@ -258,7 +262,7 @@ fn waves_give_the_same_records_on_any_thread_count() {
                 // 50 places visited 4 times each, in a scrambled order.
                 let k = (i * 7) % 50;
                 let p = DVec3::new((k % 10) as f64 * 0.4, (k / 10) as f64 * 0.4, 1.0);
-                match cache.lookup(p, DVec3::Z, 0, 1.0) {
+                match cache.lookup(p, DVec3::Z, 0, 1.0, &|_| false) {
                     Some(v) => v.avg(),
                     None => {
                         cache.insert(record(p, i as f64, 1.0));
@@ -302,6 +306,7 @@ fn anisotropic_records_bound_the_interpolation_error_of_a_curved_field() {
                 dir_gradient: DVec3::ZERO,
                 level: 0,
                 weight: 1.0,
+                occluded: 0,
             });
         }
     }
@@ -317,7 +322,7 @@ fn anisotropic_records_bound_the_interpolation_error_of_a_curved_field() {
             s.accuracy,
             s.min_radius,
         );
-        let sum = store.sum(&q, true);
+        let sum = store.sum(&q, true, &|_| false);
         assert!(sum.weight > 0.0, "covered at ({x}, {y})");
         worst = worst.max((sum.value.avg() / sum.weight - f(x)).abs());
     }

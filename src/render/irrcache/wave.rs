@@ -3,12 +3,14 @@
 //!
 //! # The definition
 //!
-//! [`run_units`] cuts the items into *units* (a few pixels or rays, traced in order) and
-//! the units into *waves*. A unit of wave `w` sees the global cache as it stands after the
-//! waves before `w` (nothing of its own wave's other units) plus the records it makes
-//! itself; after wave `w` its units' records are merged in unit order. Unit and wave sizes
-//! do not depend on the thread count, so neither do the records, the pixels or the
-//! statistics. That is what "the result" means below.
+//! [`run_units`] cuts the items into *units* (a few pixels or rays, traced in order),
+//! takes the units in a spread-out order ([`spread_units`]: neighbours in the input go
+//! to different waves) and cuts that order into *waves*. A unit of wave `w` sees the
+//! global cache as it stands after the waves before `w` (nothing of its own wave's other
+//! units) plus the records it makes itself; after wave `w` its units' records are merged
+//! in unit order. Unit and wave sizes and the order do not depend on the thread count,
+//! so neither do the records, the pixels or the statistics. That is what "the result"
+//! means below.
 //!
 //! # Speculation with validation
 //!
@@ -308,6 +310,33 @@ enum Order {
     FurthestFirst,
 }
 
+/// The order a stage's `units` groups of items are taken in: bit-reversed, the last
+/// (perhaps partial) group last. Drivers give items in spatial order (a row of pixels, a
+/// sensor grid), and neighbouring units of one wave, which cannot see each other's
+/// records, would each make a record for the same spot. Spread out, a wave's units stand
+/// apart, and the later waves fill in between records already made, coarse to fine.
+/// Measured on rtrace's 10,000-point grid: 19 % fewer records and rays at the same
+/// error (docs/irrcache.md, "Session 8").
+fn spread_units(units: usize) -> Vec<usize> {
+    let spread = units.saturating_sub(1);
+    let slots = spread.next_power_of_two();
+    let bits = slots.trailing_zeros();
+    let mut order: Vec<usize> = (0..slots)
+        .map(|k| {
+            if bits == 0 {
+                k
+            } else {
+                k.reverse_bits() >> (usize::BITS - bits)
+            }
+        })
+        .filter(|&g| g < spread)
+        .collect();
+    if units > 0 {
+        order.push(units - 1);
+    }
+    order
+}
+
 /// A finished, uncommitted unit.
 struct Finished<T> {
     results: Vec<T>,
@@ -321,6 +350,9 @@ struct Finished<T> {
 /// pipeline's numbering, and its units' state.
 struct Stage<I, T> {
     items: Arc<Vec<I>>,
+    /// Which items each unit traces, in unit order: unit `k` takes group `groups[k]` of
+    /// `plan.unit` consecutive items ([`spread_units`]).
+    groups: Vec<usize>,
     first_unit: usize,
     units: usize,
     first_wave: usize,
@@ -384,6 +416,7 @@ impl<I, T> State<I, T> {
         let waves = units.div_ceil(plan.per_wave);
         self.stages.push_back(Stage {
             items: Arc::new(items),
+            groups: spread_units(units),
             first_unit: self.units,
             units,
             first_wave: self.waves,
@@ -402,7 +435,12 @@ impl<I, T> State<I, T> {
             return None;
         }
         let s = self.stages.pop_front()?;
-        Some(s.results.into_iter().flatten().flatten().collect())
+        // Back into item order.
+        let mut by_group: Vec<Option<Vec<T>>> = (0..s.units).map(|_| None).collect();
+        for (&g, r) in s.groups.iter().zip(s.results) {
+            by_group[g] = r;
+        }
+        Some(by_group.into_iter().flatten().flatten().collect())
     }
 }
 
@@ -634,9 +672,9 @@ where
             let Some(stage) = st.stage_of_unit(u) else {
                 return st;
             };
-            let local = u - stage.first_unit;
-            let end = ((local + 1) * self.plan.unit).min(stage.items.len());
-            (stage.items.clone(), local * self.plan.unit..end, replay)
+            let group = stage.groups[u - stage.first_unit];
+            let end = ((group + 1) * self.plan.unit).min(stage.items.len());
+            (stage.items.clone(), group * self.plan.unit..end, replay)
         };
         // A unit that panics never finishes: tell the caller, who would wait for it.
         struct Unwinding<'g, I, T>(&'g Mutex<State<I, T>>, &'g Condvar);
@@ -816,6 +854,7 @@ mod tests {
             dir_gradient: DVec3::ZERO,
             level: 0,
             weight: 1.0,
+            occluded: 0,
         }
     }
 
@@ -823,6 +862,18 @@ mod tests {
         Query::new(p, DVec3::Z, 0, 1.0, 0.2, 0.1)
     }
 
+    #[test]
+    fn units_are_taken_spread_out_and_the_last_one_last() {
+        assert_eq!(spread_units(0), Vec::<usize>::new());
+        assert_eq!(spread_units(1), [0]);
+        assert_eq!(spread_units(2), [0, 1]);
+        // 10 full groups over 16 slots bit-reversed (slots 12, 10, ... are past them),
+        // then the last group.
+        assert_eq!(spread_units(11), [0, 8, 4, 2, 6, 1, 9, 5, 3, 7, 10]);
+        let mut all = spread_units(1000);
+        all.sort_unstable();
+        assert_eq!(all, (0..1000).collect::<Vec<_>>());
+    }
     #[test]
     fn validation_fails_exactly_when_an_unseen_record_is_valid() {
         let near = DVec3::new(1.0, 1.0, 1.0);
@@ -879,7 +930,7 @@ mod tests {
             (k / 10) as f64 * 0.4 + 1.0,
             1.0,
         );
-        match cache.lookup(p, DVec3::Z, 0, 1.0) {
+        match cache.lookup(p, DVec3::Z, 0, 1.0, &|_| false) {
             Some(v) => v.avg(),
             None if aw && i.is_multiple_of(3) => cache.average_value(Rgb::gray(0.5), 4).avg(),
             None => {
