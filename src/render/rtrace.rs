@@ -30,7 +30,11 @@ pub const FHUGE: f64 = 1e10;
 pub const DEFAULT_CHUNK: usize = 4096;
 
 /// Rays traced in order by one unit of an irradiance-cache wave, and units per wave.
-const UNIT_RAYS: usize = 4;
+/// Units are taken spread over the chunk (`irrcache::wave`), so a wave's units rarely
+/// want the same record; on a 10,000-point grid, units of 2 made 9 % fewer records
+/// than units of 4 (1,673 against 1,839) and ran 10 % faster, at an error still below
+/// RADIANCE's (docs/irrcache.md, "Session 8").
+const UNIT_RAYS: usize = 2;
 const WAVE_UNITS: usize = 16;
 
 /// How far RADIANCE moves a sensor point (`-I`) along its normal before sampling.
