@@ -86,6 +86,37 @@ open(path, 'w').write('\n'.join(rows) + '\n')
 P
 }
 
+# error_values NAME OUTPUT REFERENCE: the same for rtrace -I outputs (one RGB per line),
+# relative to the reference's brightness at every point where it is lit.
+error_values() {
+    local name="$1" got="$2" refv="$3"
+    [ -f "$refv" ] || return 0
+    python3 - "$tsv" "$name" "$got" "$refv" <<'P'
+import math, sys
+path, name, got, ref = sys.argv[1:]
+def bright(p):
+    out = []
+    for line in open(p):
+        f = line.split()
+        if len(f) >= 3:
+            r, g, b = map(float, f[:3])
+            out.append(0.2651 * r + 0.67 * g + 0.0648 * b)
+    return out
+v, t = bright(got), bright(ref)
+lit = [(a, b) for a, b in zip(v, t) if b > 1e-9]
+rms = math.sqrt(sum(((a - b) / b) ** 2 for a, b in lit) / len(lit))
+mean = sum(a for a, _ in lit) / sum(b for _, b in lit)
+rows = open(path).read().splitlines()
+for i in range(len(rows) - 1, 0, -1):
+    f = rows[i].split('\t')
+    if f[0] == name:
+        f[6], f[7] = '%.4f' % rms, '%.4f' % mean
+        rows[i] = '\t'.join(f)
+        break
+open(path, 'w').write('\n'.join(rows) + '\n')
+P
+}
+
 view=(-vf "$scene/view.vf" -x "$RES" -y "$RES")
 "$R/oconv" "$scene/cornell.rad" > rad.oct
 "$B/oconv" "$scene/cornell.rad" > ours.oct
@@ -93,6 +124,13 @@ view=(-vf "$scene/view.vf" -x "$RES" -y "$RES")
 # References: RADIANCE at high quality, rendered at half the size and filtered to the
 # quarter the pictures are compared at (independent photon maps, another seed, for the
 # photon-map one).
+# rtrace -I on a 100 x 100 sensor grid 0.8 m above the floor (RADIANCE's rtrace defaults).
+python3 -c '
+for i in range(100):
+    for j in range(100):
+        print(0.05 + 5.4 * (i + 0.5) / 100, 0.05 + 5.4 * (j + 0.5) / 100, 0.8, 0, 0, 1)
+' > grid.pts
+
 half=$((RES / 2))
 refview=(-vf "$scene/view.vf" -x "$half" -y "$half")
 refq=(-ad 1024 -as 256 -aa .08 -ar 128)
@@ -109,6 +147,9 @@ if [ "${REF:-1}" != 0 ]; then
             "$B/pfilt" -1 -r 1 -x /4 -y /4 "truth_ab$ab.hdr" > "truth_ab$ab.small"
         }
     done
+    # The sensor grid: converged Monte Carlo too (8,192 samples per point, -aa 0).
+    [ -f truth_grid.txt ] || "$R/rtrace" -h -I -ab 1 -aa 0 -ad 8192 -as 0 rad.oct \
+        < grid.pts > truth_grid.txt
     [ -f ref_pm.small ] || {
         "$R/mkpmap" -fo+ -apr 7 -apg refg.pm 2m -apc refc.pm 2m rad.oct 2> /dev/null
         "$R/rpict" "${refview[@]}" -ab 1 "${refq[@]}" -ap refg.pm 100 -ap refc.pm 100 \
@@ -137,16 +178,13 @@ for ab in 0 1 2; do
     done
 done
 
-# rtrace -I on a 100 x 100 sensor grid 0.8 m above the floor (RADIANCE's rtrace defaults).
-python3 -c '
-for i in range(100):
-    for j in range(100):
-        print(0.05 + 5.4 * (i + 0.5) / 100, 0.05 + 5.4 * (j + 0.5) / 100, 0.8, 0, 0, 1)
-' > grid.pts
-run "rtrace -I -ab 1 (10k points)" RADIANCE -- "$R/rtrace" -h -I -ab 1 rad.oct < grid.pts
+# rtrace -I on the sensor grid, RADIANCE's rtrace defaults (-aa .1 -ar 256 -ad 1024 -as 512).
+run "rtrace -I -ab 1 (10k points)" RADIANCE rt_rad.txt "$R/rtrace" -h -I -ab 1 rad.oct < grid.pts
+error_values "rtrace -I -ab 1 (10k points)" rt_rad.txt truth_grid.txt
 for n in 1 2; do
-    run "rtrace -I -ab 1 (10k points)" "radphoton -n $n" -- \
+    run "rtrace -I -ab 1 (10k points)" "radphoton -n $n" "rt_our.$n.txt" \
         "$B/rtrace" -n "$n" -h -I -ab 1 ours.oct < grid.pts
+    error_values "rtrace -I -ab 1 (10k points)" "rt_our.$n.txt" truth_grid.txt
 done
 
 # Issue 6: mkpmap -apg 1m -apc 1m.
