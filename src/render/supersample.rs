@@ -63,27 +63,32 @@ impl Tracer {
         if extra <= MIN_SUPER_SAMPLES || strata.values.len() <= MIN_DIVISIONS {
             return 0;
         }
-        let shares = allocate(strata, extra, rng);
+        // The scratch is taken out of the thread's slot for the whole call: the parallel
+        // resampling below may run another record's super-sampling on this thread, which
+        // then finds the slot empty and makes its own.
+        let mut scratch = SCRATCH.take();
+        let mut cells = std::mem::take(&mut scratch.cells);
+        allocate_into(strata, extra, rng, &mut scratch, &mut cells);
         let tangents = basis(lobe.normal);
         // As in the stratified pass: a stream per division, so the divisions may be
         // sampled side by side.
         let seed: u64 = rng.gen();
         let ns = strata.ns;
-        let cells: Vec<(usize, usize)> = (shares.iter().copied().enumerate())
-            .filter(|&(_, n)| n > 0)
-            .collect();
-        let resample = |&(k, n): &(usize, usize)| {
-            count_rays(|| {
+        let values = &strata.values;
+        let resample = |cell: &mut Resample| {
+            let k = cell.division;
+            let n = cell.count;
+            let (value, rays) = count_rays(|| {
                 let mut rng = stream(seed, SUPER_SAMPLE_DOMAIN, k as u64);
-                let mut sum = strata.values[k];
-                let cell = (k / ns, k % ns, ns);
+                let mut sum = values[k];
+                let at = (k / ns, k % ns, ns);
                 for _ in 0..n {
                     if let Some((v, _, _)) = self.ambient_sample(
                         hit,
                         lobe,
                         st,
                         tangents,
-                        cell,
+                        at,
                         strata.child_weight,
                         &mut rng,
                     ) {
@@ -91,20 +96,25 @@ impl Tracer {
                     }
                 }
                 sum / (n + 1) as f64
-            })
+            });
+            (cell.value, cell.rays) = (value, rays);
         };
-        let values: Vec<(Rgb, u64)> = if self.samples_are_independent(st) {
-            cells.par_iter().map(resample).collect()
+        if self.samples_are_independent(st) {
+            cells.par_iter_mut().for_each(resample);
         } else {
-            cells.iter().map(resample).collect()
-        };
+            cells.iter_mut().for_each(resample);
+        }
         let mut rays = 0;
-        for (&(k, _), (v, traced)) in cells.iter().zip(values) {
-            strata.values[k] = v;
-            rays += traced;
+        let mut traced = 0;
+        for cell in &cells {
+            strata.values[cell.division] = cell.value;
+            rays += cell.rays;
+            traced += cell.count;
         }
         add_rays(rays);
-        cells.iter().map(|&(_, n)| n).sum()
+        scratch.cells = cells;
+        SCRATCH.set(scratch);
+        traced
     }
 }
 
@@ -117,8 +127,89 @@ const MIN_SUPER_SAMPLES: usize = 8;
 /// The division count at or below which RADIANCE does not super-sample (7 x 7).
 const MIN_DIVISIONS: usize = 49;
 
+/// One division that gets super-samples: how many, and (once traced) its new value and
+/// the rays that took.
+#[derive(Clone, Copy)]
+struct Resample {
+    division: usize,
+    count: usize,
+    value: Rgb,
+    rays: u64,
+}
+
+/// Buffers a thread reuses from one hemisphere to the next, so that scoring and
+/// allocating make no heap allocations once they have grown to the largest grid seen.
+#[derive(Default)]
+struct Scratch {
+    /// Each division's brightness, clamped at zero.
+    brightness: Vec<f64>,
+    /// Each division's score.
+    scores: Vec<f64>,
+    /// Pair terms of one row with the next (see [`score_all`]).
+    below: PairRow,
+    /// The same for the row before.
+    above: PairRow,
+    /// Pair terms within the current row: `(i, j)` with `(i, j + 1)` at `j`.
+    beside: Vec<f64>,
+    /// The divisions that get super-samples.
+    cells: Vec<Resample>,
+}
+
+/// The pair terms of row `i` with row `i + 1`, indexed by column `j` of row `i`.
+#[derive(Default)]
+struct PairRow {
+    /// `(i, j)` with `(i + 1, j - 1)`.
+    down_left: Vec<f64>,
+    /// `(i, j)` with `(i + 1, j)`.
+    down: Vec<f64>,
+    /// `(i, j)` with `(i + 1, j + 1)`.
+    down_right: Vec<f64>,
+}
+
+impl PairRow {
+    fn fill(&mut self, row: &[f64], next: &[f64]) {
+        let ns = row.len();
+        for buffer in [&mut self.down_left, &mut self.down, &mut self.down_right] {
+            buffer.clear();
+            buffer.resize(ns, 0.0);
+        }
+        for (t, (&x, &y)) in self.down.iter_mut().zip(row.iter().zip(next)) {
+            *t = pair_term(x, y);
+        }
+        for (t, (&x, &y)) in self.down_right.iter_mut().zip(row.iter().zip(&next[1..])) {
+            *t = pair_term(x, y);
+        }
+        for (t, (&x, &y)) in self.down_left[1..]
+            .iter_mut()
+            .zip(row[1..].iter().zip(next))
+        {
+            *t = pair_term(x, y);
+        }
+    }
+}
+
+thread_local! {
+    static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
+}
+
+/// One neighbour pair's part of both their scores: the squared difference relative to the
+/// pair's sum (nothing for two black divisions). Symmetric to the bit: `x - y` is exactly
+/// `-(y - x)` and addition commutes.
+#[inline]
+fn pair_term(x: f64, y: f64) -> f64 {
+    let pair = x + y;
+    if pair > 0.0 {
+        let d = x - y;
+        d * d / pair
+    } else {
+        0.0
+    }
+}
+
 /// Division `k`'s score (see the module docs): the relative squared differences from its
-/// neighbours in the `ns` x `ns` grid, scaled to eight neighbours.
+/// neighbours in the `ns` x `ns` grid, scaled to eight neighbours. The reference for
+/// [`score_all`], which gives the same bits.
+#[cfg(test)]
 fn score(b: &[f64], k: usize, ns: usize) -> f64 {
     let (i, j) = (k / ns, k % ns);
     let mut sum = 0.0;
@@ -144,39 +235,161 @@ fn score(b: &[f64], k: usize, ns: usize) -> f64 {
     }
 }
 
+/// Every division's score into `scratch.scores`, from `scratch.brightness` (`ns` x `ns`,
+/// `ns >= 2`). Each pair's term is computed once, for both its divisions, and each
+/// division adds its neighbours' terms in the order [`score`] takes them (row by row,
+/// left to right), so the sums are the same to the bit.
+fn score_all(scratch: &mut Scratch, ns: usize) {
+    let Scratch {
+        brightness: b,
+        scores,
+        below,
+        above,
+        beside,
+        ..
+    } = scratch;
+    scores.clear();
+    scores.reserve(ns * ns);
+    beside.clear();
+    beside.resize(ns, 0.0);
+    for i in 0..ns {
+        let row = &b[i * ns..(i + 1) * ns];
+        std::mem::swap(above, below);
+        let has_below = i + 1 < ns;
+        if has_below {
+            below.fill(row, &b[(i + 1) * ns..(i + 2) * ns]);
+        }
+        for (t, (&x, &y)) in beside.iter_mut().zip(row.iter().zip(&row[1..])) {
+            *t = pair_term(x, y);
+        }
+        let has_above = i > 0;
+        let rows = 1 + has_above as usize + has_below as usize;
+        // The general sum, for every division of the first and last rows and columns.
+        let border = |j: usize| {
+            let (left, right) = (j > 0, j + 1 < ns);
+            let mut sum = 0.0;
+            if has_above {
+                if left {
+                    sum += above.down_right[j - 1];
+                }
+                sum += above.down[j];
+                if right {
+                    sum += above.down_left[j + 1];
+                }
+            }
+            if left {
+                sum += beside[j - 1];
+            }
+            if right {
+                sum += beside[j];
+            }
+            if has_below {
+                if left {
+                    sum += below.down_left[j];
+                }
+                sum += below.down[j];
+                if right {
+                    sum += below.down_right[j];
+                }
+            }
+            let count = rows * (1 + left as usize + right as usize) - 1;
+            sum * 8.0 / count as f64
+        };
+        scores.push(border(0));
+        if has_above && has_below {
+            // Inside: all eight neighbours, as straight-line sums over slices of one
+            // length (the first term added to zero is itself, as in `score`).
+            let m = ns - 2;
+            let (ul, u, ur) = (
+                &above.down_right[..m],
+                &above.down[1..m + 1],
+                &above.down_left[2..m + 2],
+            );
+            let (l, r) = (&beside[..m], &beside[1..m + 1]);
+            let (dl, d, dr) = (
+                &below.down_left[1..m + 1],
+                &below.down[1..m + 1],
+                &below.down_right[1..m + 1],
+            );
+            for j in 0..m {
+                let sum = ul[j] + u[j] + ur[j] + l[j] + r[j] + dl[j] + d[j] + dr[j];
+                scores.push(sum * 8.0 / 8.0);
+            }
+        } else {
+            scores.extend((1..ns - 1).map(border));
+        }
+        scores.push(border(ns - 1));
+    }
+}
+
 /// How many extra samples each division gets (see the module docs): the divisions in order
 /// take their score's part of what is left, rounded down after adding a uniform random
 /// number; the last scored division takes the rest, so the shares add up to `extra`
-/// (none when every score is zero).
-pub(crate) fn allocate<R: Rng + ?Sized>(strata: &Strata, extra: usize, rng: &mut R) -> Vec<usize> {
+/// (none when every score is zero). Only the divisions that get some are listed in
+/// `cells`, in order.
+fn allocate_into<R: Rng + ?Sized>(
+    strata: &Strata,
+    extra: usize,
+    rng: &mut R,
+    scratch: &mut Scratch,
+    cells: &mut Vec<Resample>,
+) {
+    cells.clear();
     let ns = strata.ns;
     let n = strata.values.len();
-    let mut shares = vec![0usize; n];
     if extra == 0 || n == 0 || ns * ns != n {
-        return shares;
+        return;
     }
-    let b: Vec<f64> = strata.values.iter().map(|v| v.bright().max(0.0)).collect();
-    let scores: Vec<f64> = (0..n).map(|k| score(&b, k, ns)).collect();
+    if ns == 1 {
+        // A lone division has no neighbours and so no score.
+        return;
+    }
+    scratch.brightness.clear();
+    (scratch.brightness).extend(strata.values.iter().map(|v| v.bright().max(0.0)));
+    score_all(scratch, ns);
+    let scores = &scratch.scores;
     if !scores.iter().all(|s| s.is_finite()) {
-        return shares;
+        return;
     }
     let Some(last) = scores.iter().rposition(|&s| s > 0.0) else {
-        return shares;
+        return;
     };
     let mut remaining: f64 = scores.iter().sum();
     let mut left = extra;
+    let mut give = |division: usize, count: usize| {
+        if count > 0 {
+            cells.push(Resample {
+                division,
+                count,
+                value: Rgb::BLACK,
+                rays: 0,
+            });
+        }
+    };
     for (k, &s) in scores.iter().enumerate().take(last) {
         if left == 0 {
             break;
         }
         if s > 0.0 {
             let want = (s / remaining * left as f64 + rng.gen::<f64>()) as usize;
-            shares[k] = want.min(left);
-            left -= shares[k];
+            let share = want.min(left);
+            give(k, share);
+            left -= share;
             remaining -= s;
         }
     }
-    shares[last] = left;
+    give(last, left);
+}
+
+/// [`allocate_into`] as one share per division.
+#[cfg(test)]
+pub(crate) fn allocate<R: Rng + ?Sized>(strata: &Strata, extra: usize, rng: &mut R) -> Vec<usize> {
+    let mut shares = vec![0usize; strata.values.len()];
+    let mut cells = Vec::new();
+    allocate_into(strata, extra, rng, &mut Scratch::default(), &mut cells);
+    for cell in cells {
+        shares[cell.division] = cell.count;
+    }
     shares
 }
 
@@ -262,6 +475,34 @@ mod tests {
         assert!((score(&b, ns + 1, ns) - 1.0).abs() < 1e-12);
         assert_eq!(score(&b, ns - 1, ns), 0.0);
         assert_eq!(score(&b, ns * ns - 1, ns), 0.0);
+    }
+
+    #[test]
+    fn pair_sums_give_each_division_the_bits_of_its_own_score() {
+        // Random grids with black divisions and ties, every side from 2 up: the scores
+        // from shared pair terms equal the per-division reference to the bit.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        for ns in 2..20 {
+            let b: Vec<f64> = (0..ns * ns)
+                .map(|_| match rng.gen_range(0..4) {
+                    0 => 0.0,
+                    1 => 0.5,
+                    _ => rng.gen::<f64>().powi(3) * 7.0,
+                })
+                .collect();
+            let mut scratch = Scratch {
+                brightness: b.clone(),
+                ..Scratch::default()
+            };
+            score_all(&mut scratch, ns);
+            for k in 0..ns * ns {
+                assert_eq!(
+                    scratch.scores[k].to_bits(),
+                    score(&b, k, ns).to_bits(),
+                    "side {ns}, division {k}"
+                );
+            }
+        }
     }
 
     /// A glowing disc (radius 0.3, radiance 10, not a direct source) 1 above a sensor
