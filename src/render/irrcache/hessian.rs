@@ -64,8 +64,11 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
     if ns < 2 || mesh.points.len() != n || mesh.brightness.len() != n {
         return None;
     }
-    let rel: Vec<DVec3> = mesh.points.iter().map(|p| *p - mesh.origin).collect();
-    let nearest = rel.iter().map(|r| r.length()).fold(f64::INFINITY, f64::min);
+    let (u, v) = basis(mesh.normal);
+    let rel: Vec<MeshPoint> = (mesh.points.iter())
+        .map(|p| MeshPoint::new(*p - mesh.origin, u, v))
+        .collect();
+    let nearest = rel.iter().map(|r| r.p.sqrt()).fold(f64::INFINITY, f64::min);
     if !(nearest.is_finite() && nearest > FTINY) {
         return None;
     }
@@ -108,14 +111,13 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
             0.0
         }
     };
-    let (u, v) = basis(mesh.normal);
     let mut hess = [0.0; 3];
     let mut grad = [0.0; 2];
     let mut add = |a: usize, b: usize, coef: f64| {
         if coef == 0.0 {
             return;
         }
-        let (g, h) = edge_terms(rel[a], rel[b], mesh.normal, u, v);
+        let (g, h) = edge_terms_between(&rel[a], &rel[b], mesh.normal, u, v);
         for k in 0..3 {
             hess[k] += coef * h[k];
         }
@@ -164,30 +166,81 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
 /// L hess I) / (2 pi)`, `grad f = (I grad L + L grad I) / (2 pi)`. The integrals of `t^k Q^-m` follow from `I` by the usual
 /// reduction formulas for a quadratic `Q = s t^2 + 2 q t + p` of discriminant
 /// `D = p s - q^2 = |a x e|^2`.
+#[cfg(test)]
 fn edge_terms(a: DVec3, b: DVec3, normal: DVec3, u: DVec3, v: DVec3) -> ([f64; 2], [f64; 3]) {
+    edge_terms_between(
+        &MeshPoint::new(a, u, v),
+        &MeshPoint::new(b, u, v),
+        normal,
+        u,
+        v,
+    )
+}
+
+/// A mesh vertex relative to the receiving point, with what each of the edges through it
+/// needs of it alone (a vertex ends three to six edges). Each is computed as
+/// [`edge_terms`] once computed it per edge, so the bits are the same.
+#[derive(Clone, Copy)]
+struct MeshPoint {
+    a: DVec3,
+    /// `|a|^2`, its square, `0.5 / |a|^2` and `0.25 / |a|^4`.
+    p: f64,
+    p_sq: f64,
+    half_inv: f64,
+    quarter_inv_sq: f64,
+    /// Tangent components.
+    au: f64,
+    av: f64,
+}
+
+impl MeshPoint {
+    fn new(a: DVec3, u: DVec3, v: DVec3) -> MeshPoint {
+        let p = a.length_squared();
+        let p_sq = p * p;
+        MeshPoint {
+            a,
+            p,
+            p_sq,
+            half_inv: 0.5 / p,
+            quarter_inv_sq: 0.25 / p_sq,
+            au: a.dot(u),
+            av: a.dot(v),
+        }
+    }
+}
+
+/// [`edge_terms`] from `A` to `B`, their per-vertex parts given.
+fn edge_terms_between(
+    va: &MeshPoint,
+    vb: &MeshPoint,
+    normal: DVec3,
+    u: DVec3,
+    v: DVec3,
+) -> ([f64; 2], [f64; 3]) {
+    let (a, b) = (va.a, vb.a);
     let e = b - a;
     let c = a.cross(b);
     let d = c.length_squared();
-    let (p, q, s) = (a.length_squared(), a.dot(e), e.length_squared());
+    let (p, q, s) = (va.p, a.dot(e), e.length_squared());
     // A (nearly) degenerate edge, in line with the point, subtends nothing; below this
     // the reduction formulas would lose every digit to cancellation.
     if d.is_nan() || d <= 1e-12 * p * s || s <= 0.0 {
         return ([0.0; 2], [0.0; 3]);
     }
-    let pb = b.length_squared(); // Q(1)
+    let pb = vb.p; // Q(1)
     let root = d.sqrt();
     let i1 = root.atan2(a.dot(b)) / root;
     let rd = 1.0 / d;
     // Integrals over t in [0, 1] of Q^-2, Q^-3, t Q^-2, t Q^-3 and t^2 Q^-3.
     let p2 = 0.5 * rd * ((s + q) / pb - q / p + s * i1);
-    let p3 = 0.25 * rd * ((s + q) / (pb * pb) - q / (p * p) + 3.0 * s * p2);
-    let t2 = (0.5 / p - 0.5 / pb - q * p2) / s;
-    let t3 = (0.25 / (p * p) - 0.25 / (pb * pb) - q * p3) / s;
+    let p3 = 0.25 * rd * ((s + q) / vb.p_sq - q / va.p_sq + 3.0 * s * p2);
+    let t2 = (va.half_inv - vb.half_inv - q * p2) / s;
+    let t3 = (va.quarter_inv_sq - vb.quarter_inv_sq - q * p3) / s;
     let u3 = (p2 - 2.0 * q * t3 - p * p3) / s;
     let l = normal.dot(c);
     let grad_l = normal.cross(e);
     // Tangent components of the vectors involved.
-    let (au, av) = (a.dot(u), a.dot(v));
+    let (au, av) = (va.au, va.av);
     let (eu, ev) = (e.dot(u), e.dot(v));
     let (lu, lv) = (grad_l.dot(u), grad_l.dot(v));
     let iu = 2.0 * (au * p2 + eu * t2);
