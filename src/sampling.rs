@@ -79,6 +79,66 @@ pub fn concentric_disc(s: f64, t: f64) -> (f64, f64) {
     (r * phi.cos(), r * phi.sin())
 }
 
+/// [`concentric_disc`] with the sine and cosine of its eighth-turn angles from
+/// [`sin_cos_eighth`] (the hemisphere's samples; the sources keep the library's).
+fn concentric_disc_poly(s: f64, t: f64) -> (f64, f64) {
+    let (a, b) = (2.0 * s - 1.0, 2.0 * t - 1.0);
+    if a == 0.0 && b == 0.0 {
+        return (0.0, 0.0);
+    }
+    if a.abs() > b.abs() {
+        let (sin, cos) = sin_cos_eighth(PI / 4.0 * (b / a));
+        (a * cos, a * sin)
+    } else {
+        // The angle is pi/2 - x: its cosine is sin x and its sine cos x.
+        let (sin, cos) = sin_cos_eighth(PI / 4.0 * (a / b));
+        (b * sin, b * cos)
+    }
+}
+
+/// `(sin x, cos x)` for `|x| <= pi/4`, the range the concentric map's angles are reduced
+/// to: their Taylor series to the terms in `x^15` and `x^16`, whose remainders there are
+/// below 5e-17 and 2e-18; with rounding, within 1e-15 of `f64::sin_cos` (tested), in
+/// a quarter of libm's instructions.
+#[inline]
+pub fn sin_cos_eighth(x: f64) -> (f64, f64) {
+    const S3: f64 = -1.0 / 6.0;
+    const S5: f64 = 1.0 / 120.0;
+    const S7: f64 = -1.0 / 5040.0;
+    const S9: f64 = 1.0 / 362_880.0;
+    const S11: f64 = -1.0 / 39_916_800.0;
+    const S13: f64 = 1.0 / 6_227_020_800.0;
+    const S15: f64 = -1.0 / 1_307_674_368_000.0;
+    const C4: f64 = 1.0 / 24.0;
+    const C6: f64 = -1.0 / 720.0;
+    const C8: f64 = 1.0 / 40_320.0;
+    const C10: f64 = -1.0 / 3_628_800.0;
+    const C12: f64 = 1.0 / 479_001_600.0;
+    const C14: f64 = -1.0 / 87_178_291_200.0;
+    const C16: f64 = 1.0 / 20_922_789_888_000.0;
+    let z = x * x;
+    let sin = x + x * z * (S3 + z * (S5 + z * (S7 + z * (S9 + z * (S11 + z * (S13 + z * S15))))));
+    let cos = 1.0 - 0.5 * z
+        + z * z * (C4 + z * (C6 + z * (C8 + z * (C10 + z * (C12 + z * (C14 + z * C16))))));
+    (sin, cos)
+}
+
+/// `(sin, cos)` of `2 pi t`: `t` is cut to the nearest quarter turn, exactly, and the rest
+/// (within an eighth turn) goes to [`sin_cos_eighth`]. Within 1e-15 of `f64::sin_cos` of
+/// `2 pi t` for `t` in [0, 1] (tested; rounding `2 pi t` alone moves it by up to 4e-16).
+#[inline]
+pub fn sin_cos_turn(t: f64) -> (f64, f64) {
+    let quarters = 4.0 * t;
+    let q = quarters.round();
+    let (sin, cos) = sin_cos_eighth((quarters - q) * (PI / 2.0));
+    match (q as i64) & 3 {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
+    }
+}
+
 /// The cosine-weighted direction of division `(i, j)` of an `ns` x `ns` grid, jittered by
 /// `(u1, u2)` within the cell, as RADIANCE 5+ divides an ambient hemisphere: the unit
 /// square goes onto the unit disc by Shirley and Chiu's concentric map (column `j` along
@@ -101,7 +161,7 @@ pub fn square_cosine_in(
     u2: f64,
 ) -> DVec3 {
     let size = ns as f64;
-    let (x, y) = concentric_disc((j as f64 + u1) / size, (i as f64 + u2) / size);
+    let (x, y) = concentric_disc_poly((j as f64 + u1) / size, (i as f64 + u2) / size);
     let z = (1.0 - x * x - y * y).max(0.0).sqrt();
     (u * x + v * y + n * z).normalize()
 }
@@ -119,6 +179,48 @@ mod tests {
         assert_ne!(stream(7, 1, 43).next_u64(), a[0]);
         assert_ne!(stream(7, 2, 42).next_u64(), a[0]);
         assert_ne!(stream(8, 1, 42).next_u64(), a[0]);
+    }
+
+    #[test]
+    fn polynomial_sines_and_cosines_are_within_1e_15() {
+        // The tolerance the hemisphere's and the Ward lobe's samples are allowed: 1e-15
+        // absolute against the library, over the whole reduced range, its ends included.
+        let mut rng = stream(5, 0, 0);
+        let eighth = PI / 4.0;
+        let ends = [-eighth, eighth, 0.0, -0.0, 1e-300, 0.5];
+        let points = (0..200_000).map(|_| (2.0 * uniform(&mut rng) - 1.0) * eighth);
+        for x in ends.into_iter().chain(points) {
+            let (s, c) = sin_cos_eighth(x);
+            let (ws, wc) = x.sin_cos();
+            assert!(
+                (s - ws).abs() < 1e-15 && (c - wc).abs() < 1e-15,
+                "{x}: {s} {c}"
+            );
+        }
+        let ends = [0.0, 0.125, 0.25, 0.375, 0.5, 0.75, 1.0 - 1e-16, 1.0];
+        let points = (0..200_000).map(|_| uniform(&mut rng));
+        for t in ends.into_iter().chain(points) {
+            let (s, c) = sin_cos_turn(t);
+            let (ws, wc) = (2.0 * PI * t).sin_cos();
+            assert!(
+                (s - ws).abs() < 1e-15 && (c - wc).abs() < 1e-15,
+                "{t}: {s} {c}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_hemisphere_map_is_the_concentric_map() {
+        // The polynomial variant against the library's: the same point to rounding
+        // (1e-15 in sine and cosine, times a radius of at most one).
+        let mut rng = stream(6, 0, 0);
+        for _ in 0..100_000 {
+            let (s, t) = (uniform(&mut rng), uniform(&mut rng));
+            let (x, y) = concentric_disc_poly(s, t);
+            let (wx, wy) = concentric_disc(s, t);
+            assert!((x - wx).abs() < 2e-15 && (y - wy).abs() < 2e-15, "{s} {t}");
+        }
+        assert_eq!(concentric_disc_poly(0.5, 0.5), (0.0, 0.0));
     }
 
     #[test]

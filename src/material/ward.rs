@@ -3,6 +3,7 @@
 //! a light direction and its half-vector sampling, which both directions share.
 
 use super::frame::FTINY;
+use crate::sampling::sin_cos_turn;
 use glam::DVec3;
 use std::f64::consts::PI;
 
@@ -84,8 +85,9 @@ impl WardLobe {
     /// roughnesses along `u` and `v` (`xi_r` near zero gives the RADIANCE cap of slope 1).
     fn tangent_step(&self, xi_phi: f64, xi_r: f64) -> (DVec3, f64) {
         let (au, av) = (self.au2.sqrt(), self.av2.sqrt());
-        let phi = 2.0 * PI * xi_phi;
-        let (mut c, mut s) = (phi.cos() * au, phi.sin() * av);
+        // The angle 2 pi xi_phi's sine and cosine by polynomial (within 1e-15 of libm's).
+        let (sin, cos) = sin_cos_turn(xi_phi);
+        let (mut c, mut s) = (cos * au, sin * av);
         let len = (c * c + s * s).sqrt();
         if len > 0.0 {
             c /= len;
