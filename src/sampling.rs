@@ -129,9 +129,14 @@ pub fn sin_cos_eighth(x: f64) -> (f64, f64) {
 #[inline]
 pub fn sin_cos_turn(t: f64) -> (f64, f64) {
     let quarters = 4.0 * t;
-    let q = quarters.round();
-    let (sin, cos) = sin_cos_eighth((quarters - q) * (PI / 2.0));
-    match (q as i64) & 3 {
+    // The nearest quarter as floor(quarters + 1/2), by truncation and a step down for
+    // negative turns (`f64::round` and `floor` are libm calls on baseline x86-64).
+    let mut q = (quarters + 0.5) as i64;
+    if q as f64 > quarters + 0.5 {
+        q -= 1;
+    }
+    let (sin, cos) = sin_cos_eighth((quarters - q as f64) * (PI / 2.0));
+    match q & 3 {
         0 => (sin, cos),
         1 => (cos, -sin),
         2 => (-sin, -cos),
@@ -197,7 +202,19 @@ mod tests {
                 "{x}: {s} {c}"
             );
         }
-        let ends = [0.0, 0.125, 0.25, 0.375, 0.5, 0.75, 1.0 - 1e-16, 1.0];
+        let ends = [
+            0.0,
+            0.125,
+            0.25,
+            0.375,
+            0.5,
+            0.75,
+            1.0 - 1e-16,
+            1.0,
+            -0.3,
+            -0.875,
+            -1.0,
+        ];
         let points = (0..200_000).map(|_| uniform(&mut rng));
         for t in ends.into_iter().chain(points) {
             let (s, c) = sin_cos_turn(t);
