@@ -13,14 +13,16 @@
 //!
 //! with `a`, `b` the edge's end points relative to `x` and `L_left`, `L_right` the
 //! triangles on either side (zero beyond the border). Its first and second derivatives in
-//! the tangent plane, taken edge by edge in closed form ([`edge_terms`], one arc tangent
-//! per edge, as RADIANCE's `ambcomp.c`), give the translational gradient and the 2 x 2
+//! the tangent plane, taken edge by edge in closed form ([`edge_terms_local`], one arc
+//! tangent per edge, as RADIANCE's `ambcomp.c`), give the translational gradient and the 2 x 2
 //! Hessian; an eigenvalue `l` gives the radius `(4 / |l|)^(1/4)` along its eigenvector, as
 //! RADIANCE takes it.
 //!
 //! Brightness is normalised to a mean of 1 (99 % from the samples, plus 1 % everywhere so
 //! that the mesh's geometry always counts); a black hemisphere is all geometry and has no
 //! gradient.
+
+mod arctan;
 
 use crate::material::FTINY;
 use crate::sampling::basis;
@@ -59,6 +61,15 @@ pub struct MeshTerms {
 /// gradient `[u, v]` in the hemisphere's `basis(normal)` axes; the gradient is zero when
 /// the hemisphere is black.
 pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
+    hessian_with(mesh, edge_terms_local)
+}
+
+/// [`hessian`] with the edge terms from `edge` (the tests' reference takes the global
+/// frame's).
+fn hessian_with(
+    mesh: &SampleMesh<'_>,
+    edge: impl Fn(&MeshPoint, &MeshPoint) -> ([f64; 2], [f64; 3]),
+) -> Option<([f64; 3], [f64; 2])> {
     let ns = mesh.ns;
     let n = ns * ns;
     if ns < 2 || mesh.points.len() != n || mesh.brightness.len() != n {
@@ -66,7 +77,7 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
     }
     let (u, v) = basis(mesh.normal);
     let rel: Vec<MeshPoint> = (mesh.points.iter())
-        .map(|p| MeshPoint::new(*p - mesh.origin, u, v))
+        .map(|p| MeshPoint::new(*p - mesh.origin, u, v, mesh.normal))
         .collect();
     let nearest = rel.iter().map(|r| r.p.sqrt()).fold(f64::INFINITY, f64::min);
     if !(nearest.is_finite() && nearest > FTINY) {
@@ -117,7 +128,7 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
         if coef == 0.0 {
             return;
         }
-        let (g, h) = edge_terms_between(&rel[a], &rel[b], mesh.normal, u, v);
+        let (g, h) = edge(&rel[a], &rel[b]);
         for k in 0..3 {
             hess[k] += coef * h[k];
         }
@@ -154,6 +165,50 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
     (hess.iter().chain(&grad).all(|x| x.is_finite())).then_some((hess, grad))
 }
 
+/// [`edge_terms_local`] of the edge from `a` to `b` (relative to the receiving point).
+#[cfg(test)]
+fn edge_terms(a: DVec3, b: DVec3, normal: DVec3, u: DVec3, v: DVec3) -> ([f64; 2], [f64; 3]) {
+    let (pa, pb) = (
+        MeshPoint::new(a, u, v, normal),
+        MeshPoint::new(b, u, v, normal),
+    );
+    edge_terms_local(&pa, &pb)
+}
+
+/// A mesh vertex relative to the receiving point, in the hemisphere's frame (`basis`'s
+/// `u`, `v` and the normal, a right-handed frame), with what each of the edges through
+/// it needs of it alone (a vertex ends three to six edges).
+#[derive(Clone, Copy)]
+struct MeshPoint {
+    /// The vertex in the world's axes (the reference edge terms' input).
+    #[cfg(test)]
+    world: DVec3,
+    /// The vertex in the frame's: `(a . u, a . v, a . n)`.
+    a: DVec3,
+    /// `|a|^2`, its square, `0.5 / |a|^2` and `0.25 / |a|^4`.
+    p: f64,
+    p_sq: f64,
+    half_inv: f64,
+    quarter_inv_sq: f64,
+}
+
+impl MeshPoint {
+    fn new(world: DVec3, u: DVec3, v: DVec3, n: DVec3) -> MeshPoint {
+        let a = DVec3::new(world.dot(u), world.dot(v), world.dot(n));
+        let p = a.length_squared();
+        let p_sq = p * p;
+        MeshPoint {
+            #[cfg(test)]
+            world,
+            a,
+            p,
+            p_sq,
+            half_inv: 0.5 / p,
+            quarter_inv_sq: 0.25 / p_sq,
+        }
+    }
+}
+
 /// The tangent-plane first derivatives `[u, v]` and second derivatives `[uu, uv, vv]` of
 /// one edge's term of Lambert's formula, `f(x) = n . (a x b) I / (2 pi)` with `a = A - x`, `b = B - x` and
 /// `I = integral over t in [0, 1] of |a + t e|^-2` (`e = B - A`), at `x = 0`; in closed
@@ -166,57 +221,15 @@ pub fn hessian(mesh: &SampleMesh<'_>) -> Option<([f64; 3], [f64; 2])> {
 /// L hess I) / (2 pi)`, `grad f = (I grad L + L grad I) / (2 pi)`. The integrals of `t^k Q^-m` follow from `I` by the usual
 /// reduction formulas for a quadratic `Q = s t^2 + 2 q t + p` of discriminant
 /// `D = p s - q^2 = |a x e|^2`.
-#[cfg(test)]
-fn edge_terms(a: DVec3, b: DVec3, normal: DVec3, u: DVec3, v: DVec3) -> ([f64; 2], [f64; 3]) {
-    edge_terms_between(
-        &MeshPoint::new(a, u, v),
-        &MeshPoint::new(b, u, v),
-        normal,
-        u,
-        v,
-    )
-}
-
-/// A mesh vertex relative to the receiving point, with what each of the edges through it
-/// needs of it alone (a vertex ends three to six edges). Each is computed as
-/// [`edge_terms`] once computed it per edge, so the bits are the same.
-#[derive(Clone, Copy)]
-struct MeshPoint {
-    a: DVec3,
-    /// `|a|^2`, its square, `0.5 / |a|^2` and `0.25 / |a|^4`.
-    p: f64,
-    p_sq: f64,
-    half_inv: f64,
-    quarter_inv_sq: f64,
-    /// Tangent components.
-    au: f64,
-    av: f64,
-}
-
-impl MeshPoint {
-    fn new(a: DVec3, u: DVec3, v: DVec3) -> MeshPoint {
-        let p = a.length_squared();
-        let p_sq = p * p;
-        MeshPoint {
-            a,
-            p,
-            p_sq,
-            half_inv: 0.5 / p,
-            quarter_inv_sq: 0.25 / p_sq,
-            au: a.dot(u),
-            av: a.dot(v),
-        }
-    }
-}
-
-/// [`edge_terms`] from `A` to `B`, their per-vertex parts given.
-fn edge_terms_between(
-    va: &MeshPoint,
-    vb: &MeshPoint,
-    normal: DVec3,
-    u: DVec3,
-    v: DVec3,
-) -> ([f64; 2], [f64; 3]) {
+///
+/// Computed in the hemisphere's frame, where the normal is the third axis: `n . (a x b)`
+/// is the cross product's third component, `n x e` is `(-e_v, e_u, 0)` and the tangent
+/// components are the first two. The angle's arc tangent is
+/// [`arctan::atan2_upper`]. Against the world-frame form with libm's `atan2` (the
+/// session 7 code, kept as the tests' reference) a whole hemisphere's Hessian agrees to
+/// about 1e-12 of its largest entry (tested: 1.1e-12 at worst over hemispheres with near
+/// occluders, where the rounding of the frame's coordinates is amplified).
+fn edge_terms_local(va: &MeshPoint, vb: &MeshPoint) -> ([f64; 2], [f64; 3]) {
     let (a, b) = (va.a, vb.a);
     let e = b - a;
     let c = a.cross(b);
@@ -229,7 +242,7 @@ fn edge_terms_between(
     }
     let pb = vb.p; // Q(1)
     let root = d.sqrt();
-    let i1 = root.atan2(a.dot(b)) / root;
+    let i1 = arctan::atan2_upper(root, a.dot(b)) / root;
     let rd = 1.0 / d;
     // Integrals over t in [0, 1] of Q^-2, Q^-3, t Q^-2, t Q^-3 and t^2 Q^-3.
     let p2 = 0.5 * rd * ((s + q) / pb - q / p + s * i1);
@@ -237,10 +250,59 @@ fn edge_terms_between(
     let t2 = (va.half_inv - vb.half_inv - q * p2) / s;
     let t3 = (va.quarter_inv_sq - vb.quarter_inv_sq - q * p3) / s;
     let u3 = (p2 - 2.0 * q * t3 - p * p3) / s;
+    let l = c.z;
+    let (au, av) = (a.x, a.y);
+    let (eu, ev) = (e.x, e.y);
+    let (lu, lv) = (-e.y, e.x);
+    let iu = 2.0 * (au * p2 + eu * t2);
+    let iv = 2.0 * (av * p2 + ev * t2);
+    let second = |x1: f64, y1: f64, x2: f64, y2: f64, diagonal: f64| {
+        -2.0 * p2 * diagonal + 8.0 * (x1 * x2 * p3 + (x1 * y2 + y1 * x2) * t3 + y1 * y2 * u3)
+    };
+    let huu = second(au, eu, au, eu, 1.0);
+    let hvv = second(av, ev, av, ev, 1.0);
+    let huv = second(au, eu, av, ev, 0.0);
+    let k = 1.0 / (2.0 * PI);
+    (
+        [k * (lu * i1 + l * iu), k * (lv * i1 + l * iv)],
+        [
+            k * (2.0 * lu * iu + l * huu),
+            k * (lu * iv + iu * lv + l * huv),
+            k * (2.0 * lv * iv + l * hvv),
+        ],
+    )
+}
+
+/// The edge terms as session 7 computed them, in the world's axes with libm's `atan2`:
+/// the reference [`edge_terms_local`] is held to.
+#[cfg(test)]
+fn edge_terms_reference(
+    va: &MeshPoint,
+    vb: &MeshPoint,
+    normal: DVec3,
+    u: DVec3,
+    v: DVec3,
+) -> ([f64; 2], [f64; 3]) {
+    let (a, b) = (va.world, vb.world);
+    let e = b - a;
+    let c = a.cross(b);
+    let d = c.length_squared();
+    let (p, q, s) = (a.length_squared(), a.dot(e), e.length_squared());
+    if d.is_nan() || d <= 1e-12 * p * s || s <= 0.0 {
+        return ([0.0; 2], [0.0; 3]);
+    }
+    let pb = b.length_squared();
+    let root = d.sqrt();
+    let i1 = root.atan2(a.dot(b)) / root;
+    let rd = 1.0 / d;
+    let p2 = 0.5 * rd * ((s + q) / pb - q / p + s * i1);
+    let p3 = 0.25 * rd * ((s + q) / (pb * pb) - q / (p * p) + 3.0 * s * p2);
+    let t2 = (0.5 / p - 0.5 / pb - q * p2) / s;
+    let t3 = (0.25 / (p * p) - 0.25 / (pb * pb) - q * p3) / s;
+    let u3 = (p2 - 2.0 * q * t3 - p * p3) / s;
     let l = normal.dot(c);
     let grad_l = normal.cross(e);
-    // Tangent components of the vectors involved.
-    let (au, av) = (va.au, va.av);
+    let (au, av) = (a.dot(u), a.dot(v));
     let (eu, ev) = (e.dot(u), e.dot(v));
     let (lu, lv) = (grad_l.dot(u), grad_l.dot(v));
     let iu = 2.0 * (au * p2 + eu * t2);
@@ -418,6 +480,69 @@ mod tests {
                     (grad[k] - want[k]).abs() <= 1e-4 * scale + 1e-12,
                     "case {case}, gradient {k}: {grad:?} vs {want:?}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn frame_and_arc_tangent_keep_the_reference_hessian_to_1e_12() {
+        // Hemispheres about tilted normals over a bumpy, occluded surround with random
+        // brightness: the frame's edge terms with the polynomial arc tangent against the
+        // world frame's with libm's, summed over the whole mesh. Measured: within 1.1e-12
+        // of the largest entry at worst, 1e-13 typically (the frame's coordinates are
+        // rounded once, which an edge nearly in line with the point amplifies; the arc
+        // tangent alone moves nothing above 1e-15). Held to 3e-12.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
+        for case in 0..40 {
+            let ns = [8, 11, 16, 23, 32][case % 5];
+            let normal = DVec3::new(
+                rng.gen::<f64>() - 0.5,
+                rng.gen::<f64>() - 0.5,
+                rng.gen::<f64>() - 0.5,
+            )
+            .normalize();
+            let origin = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 10.0;
+            let (mut points, mut brightness, mut distances) = (vec![], vec![], vec![]);
+            for i in 0..ns {
+                for j in 0..ns {
+                    let d = square_cosine(normal, i, j, ns, rng.gen(), rng.gen());
+                    let t = if rng.gen::<f64>() < 0.2 {
+                        0.05 + rng.gen::<f64>()
+                    } else {
+                        2.0 + (3.0 * d.x).sin()
+                    };
+                    points.push(origin + d * t);
+                    brightness.push(if rng.gen::<f64>() < 0.1 {
+                        20.0
+                    } else {
+                        rng.gen()
+                    });
+                    distances.push(t);
+                }
+            }
+            let mesh = SampleMesh {
+                origin,
+                normal,
+                ns,
+                points: &points,
+                brightness: &brightness,
+                distances: &distances,
+            };
+            let (u, v) = basis(normal);
+            let (hess, grad) = hessian(&mesh).unwrap();
+            let reference = |a: &MeshPoint, b: &MeshPoint| edge_terms_reference(a, b, normal, u, v);
+            let (want_h, want_g) = hessian_with(&mesh, reference).unwrap();
+            let big = |x: &[f64]| x.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+            for (got, want) in [(&hess[..], &want_h[..]), (&grad[..], &want_g[..])] {
+                let scale = big(want);
+                assert!(scale > 0.0);
+                for (g, w) in got.iter().zip(want) {
+                    assert!(
+                        (g - w).abs() <= 3e-12 * scale,
+                        "case {case}: {got:?} vs {want:?}"
+                    );
+                }
             }
         }
     }
