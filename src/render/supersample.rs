@@ -10,6 +10,8 @@
 //! (`score / remaining score * remaining count`, rounded down after adding a uniform random
 //! number), so the count is spent exactly. A division's value is then the mean of all its
 //! samples.
+//! Each neighbour pair's term is computed once for both divisions ([`score_all`], the same
+//! bits as one division at a time), in buffers each thread reuses.
 //!
 //! Biased, as RADIANCE says of its own: a division's score includes its own first sample,
 //! so one whose sample caught a small bright feature gets more samples and is pulled back
