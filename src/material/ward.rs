@@ -84,9 +84,25 @@ impl WardLobe {
     /// Tangent direction and slope of a sampled facet: the slope is Gaussian with the
     /// roughnesses along `u` and `v` (`xi_r` near zero gives the RADIANCE cap of slope 1).
     fn tangent_step(&self, xi_phi: f64, xi_r: f64) -> (DVec3, f64) {
-        let (au, av) = (self.au2.sqrt(), self.av2.sqrt());
         // The angle 2 pi xi_phi's sine and cosine by polynomial (within 1e-15 of libm's).
         let (sin, cos) = sin_cos_turn(xi_phi);
+        if self.au2 == self.av2 && self.au2 > 0.0 {
+            // Isotropic (plastic, metal, trans): the direction is the angle's own and
+            // the slope's denominator is 1 / a^2, to rounding (the general form below
+            // gets the same to 1e-15, tested) without its three roots and four divisions.
+            let d = if xi_r <= FTINY {
+                1.0
+            } else {
+                (-xi_r.ln() * self.au2).sqrt()
+            };
+            return (self.u * cos + self.v * sin, d);
+        }
+        self.tangent_step_elliptical(sin, cos, xi_r)
+    }
+
+    /// [`Self::tangent_step`] for any roughnesses, the azimuth's sine and cosine given.
+    fn tangent_step_elliptical(&self, sin: f64, cos: f64, xi_r: f64) -> (DVec3, f64) {
+        let (au, av) = (self.au2.sqrt(), self.av2.sqrt());
         let (mut c, mut s) = (cos * au, sin * av);
         let len = (c * c + s * s).sqrt();
         if len > 0.0 {
@@ -109,5 +125,39 @@ pub fn jittered(xi: f64, spec_jitter: f64) -> f64 {
         1.0 - spec_jitter * xi
     } else {
         1.0 - xi
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::{stream, uniform};
+
+    #[test]
+    fn isotropic_steps_match_the_elliptical_form() {
+        // The shortcut against the general form on the same lobe: tangent within 1e-15
+        // absolute (unit vectors), slope within 1e-14 relative (a root and a logarithm
+        // of the same rounding), the RADIANCE cap included.
+        let mut rng = stream(9, 0, 0);
+        for roughness in [0.01, 0.05, 0.2, 0.5] {
+            let lobe = WardLobe {
+                n: DVec3::Z,
+                u: DVec3::X,
+                v: DVec3::Y,
+                au2: roughness * roughness,
+                av2: roughness * roughness,
+            };
+            for k in 0..20_000 {
+                let (xi_phi, xi_r) = (
+                    uniform(&mut rng),
+                    if k == 0 { 0.0 } else { uniform(&mut rng) },
+                );
+                let (t, d) = lobe.tangent_step(xi_phi, xi_r);
+                let (sin, cos) = sin_cos_turn(xi_phi);
+                let (wt, wd) = lobe.tangent_step_elliptical(sin, cos, xi_r);
+                assert!((t - wt).abs().max_element() < 1e-15, "{t} vs {wt}");
+                assert!((d - wd).abs() <= 1e-14 * wd, "{d} vs {wd}");
+            }
+        }
     }
 }
