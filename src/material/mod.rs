@@ -280,9 +280,12 @@ impl Material {
     /// direct calculation aimed at it).
     pub fn shade(&self, frame: &ShadingFrame, params: &ShadeParams) -> Shade {
         match self {
-            Material::Normal(m) => m
-                .shade(frame, params)
-                .map_or(Shade::PassThrough, Shade::Normal),
+            // Built in place: a shade is a few hundred bytes, and wrapping a returned one
+            // cost a copy per hit.
+            Material::Normal(m) => match m.shows(frame, params) {
+                true => Shade::Normal(m.prepare(frame, params, normal::FRESNEL_THRESHOLD)),
+                false => Shade::PassThrough,
+            },
             Material::Aniso(m) => m
                 .shade(frame, params)
                 .map_or(Shade::PassThrough, Shade::Aniso),

@@ -28,7 +28,7 @@ pub fn fresnel_estimate(cos_i: f64) -> f64 {
 }
 
 /// Below this specularity RADIANCE does not apply the Fresnel estimate.
-const FRESNEL_THRESHOLD: f64 = 0.017_999;
+pub(super) const FRESNEL_THRESHOLD: f64 = 0.017_999;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NormalKind {
@@ -116,15 +116,24 @@ impl Normal {
 
     /// Prepares a hit; `None` when the back face is invisible (the ray passes through).
     pub fn shade(&self, frame: &ShadingFrame, params: &ShadeParams) -> Option<NormalShade> {
-        if !frame.front() && !params.backface_visible && !self.transmits() {
-            return None;
-        }
-        Some(self.prepare(frame, params, FRESNEL_THRESHOLD))
+        self.shows(frame, params)
+            .then(|| self.prepare(frame, params, FRESNEL_THRESHOLD))
+    }
+
+    /// Whether the renderer shades this side (a back face only with `-bv` or transmission).
+    pub(super) fn shows(&self, frame: &ShadingFrame, params: &ShadeParams) -> bool {
+        frame.front() || params.backface_visible || self.transmits()
     }
 
     /// The common set-up; `fresnel_min` is the specularity above which the Fresnel estimate
     /// applies (the renderer's threshold; the photon map uses any nonzero specularity).
-    fn prepare(&self, frame: &ShadingFrame, params: &ShadeParams, fresnel_min: f64) -> NormalShade {
+    #[inline]
+    pub(super) fn prepare(
+        &self,
+        frame: &ShadingFrame,
+        params: &ShadeParams,
+        fresnel_min: f64,
+    ) -> NormalShade {
         let o = frame.oriented(true);
         let mcolor = self.color * frame.pattern;
         let alpha2 = self.rough * self.rough;
@@ -329,6 +338,7 @@ impl NormalShade {
     /// The specular rays RADIANCE traces: the mirror and straight-through rays of smooth
     /// surfaces, and samples of rough lobes above `-st` (`ray_weight` sizes `-ss` sampling).
     /// Each sample carries `colour * 2/(1 + cos_in/cos_out) / n`, unbiased for the lobe.
+    #[inline]
     pub fn specular_rays<R: Rng + ?Sized>(
         &self,
         params: &ShadeParams,
@@ -355,39 +365,42 @@ impl NormalShade {
                 medium: Medium::Inherit,
             });
         }
-        if self.purely_specular() || self.pure {
-            return rays;
-        }
-        let lobe = self.lobe();
-        if self.rspec > FTINY && !self.refl_below {
-            let n = lobe_samples(params, ray_weight, self.scolor);
-            for _ in 0..n {
-                let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
-                if let Some((dir, adj)) =
-                    lobe.sample_reflection(self.o.dir, self.o.ron, self.o.rod, xa, xb)
-                {
-                    rays.push(SpecularRay {
-                        dir,
-                        weight: self.scolor / n as f64,
-                        adjust: adj,
-                        kind: SpawnKind::SampledReflection,
-                        medium: Medium::Inherit,
-                    });
+        // One way out, so the list is built where the caller keeps it (an early return of
+        // it cost a copy of the whole list per hit).
+        let reflects = self.rspec > FTINY && !self.refl_below;
+        let transmits = self.tspec > FTINY && !self.trans_below;
+        if !(self.purely_specular() || self.pure) && (reflects || transmits) {
+            let lobe = self.lobe();
+            if reflects {
+                let n = lobe_samples(params, ray_weight, self.scolor);
+                for _ in 0..n {
+                    let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
+                    if let Some((dir, adj)) =
+                        lobe.sample_reflection(self.o.dir, self.o.ron, self.o.rod, xa, xb)
+                    {
+                        rays.push(SpecularRay {
+                            dir,
+                            weight: self.scolor / n as f64,
+                            adjust: adj,
+                            kind: SpawnKind::SampledReflection,
+                            medium: Medium::Inherit,
+                        });
+                    }
                 }
             }
-        }
-        if self.tspec > FTINY && !self.trans_below {
-            let n = lobe_samples(params, ray_weight, tcoef);
-            for _ in 0..n {
-                let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
-                if let Some(dir) = lobe.sample_transmission(self.prdir, self.o.ron, xa, xb) {
-                    rays.push(SpecularRay {
-                        dir,
-                        weight: tcoef / n as f64,
-                        adjust: 1.0,
-                        kind: SpawnKind::SampledTransmission,
-                        medium: Medium::Inherit,
-                    });
+            if transmits {
+                let n = lobe_samples(params, ray_weight, tcoef);
+                for _ in 0..n {
+                    let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
+                    if let Some(dir) = lobe.sample_transmission(self.prdir, self.o.ron, xa, xb) {
+                        rays.push(SpecularRay {
+                            dir,
+                            weight: tcoef / n as f64,
+                            adjust: 1.0,
+                            kind: SpawnKind::SampledTransmission,
+                            medium: Medium::Inherit,
+                        });
+                    }
                 }
             }
         }
