@@ -69,8 +69,10 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 /// How many waves past the oldest unmerged one a unit may start. More lets a thread run
 /// further ahead of a slow unit, but a unit that starts earlier misses more records and
-/// is rerun more often (measured in docs/irrcache.md, "Speculative waves").
-pub const LOOKAHEAD_WAVES: usize = 2;
+/// is rerun more often. With units spread out ([`spread_units`]) a unit rarely wants its
+/// neighbours' records, and 8 waves kept the threads busier than 2 (rpict `-ab 1` 88 % ->
+/// 92 % of the time in units, rtrace 98 % -> 99 %; docs/irrcache.md, "Session 8").
+pub const LOOKAHEAD_WAVES: usize = 8;
 
 /// How long the caller sleeps, at most, before it looks for pool work again while it
 /// waits for a unit (a hemisphere's rows take tens of microseconds each).
