@@ -178,6 +178,9 @@ pub struct IrradianceCache {
     interpolated: AtomicU64,
     /// Set once a unit read every record (`-aw`): units stop starting early (`wave`).
     speculation_off: AtomicBool,
+    /// How many waves a unit may start ahead ([`wave::LOOKAHEAD_WAVES`], or more where
+    /// reruns replay their first attempts' records).
+    lookahead: usize,
 }
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
@@ -191,8 +194,13 @@ impl IrradianceCache {
         max: DVec3,
     ) -> Option<IrradianceCache> {
         let a = &params.ambient;
-        (a.accuracy > FTINY && a.bounces > 0 && a.divisions > 0)
-            .then(|| IrradianceCache::new(CacheSettings::new(a.accuracy, a.resolution, min, max)))
+        if !(a.accuracy > FTINY && a.bounces > 0 && a.divisions > 0) {
+            return None;
+        }
+        let settings = CacheSettings::new(a.accuracy, a.resolution, min, max);
+        // At one bounce every record's rays end beyond the cache.
+        let replayed = a.bounces == 1 && a.value_weight <= 0;
+        Some(IrradianceCache::new(settings).with_replayed_reruns(replayed))
     }
 
     pub fn new(settings: CacheSettings) -> IrradianceCache {
@@ -208,7 +216,22 @@ impl IrradianceCache {
             created: AtomicU64::new(0),
             interpolated: AtomicU64::new(0),
             speculation_off: AtomicBool::new(false),
+            lookahead: wave::LOOKAHEAD_WAVES,
         }
+    }
+
+    /// The cache of a tracer whose every record's rays end beyond the cache (one ambient
+    /// bounce, no `-aw` average): a rerun unit replays its first attempt's records, so
+    /// units may run further ahead ([`wave::LOOKAHEAD_WAVES_REPLAYED`]).
+    pub fn with_replayed_reruns(mut self, replayed: bool) -> IrradianceCache {
+        if replayed {
+            self.lookahead = wave::LOOKAHEAD_WAVES_REPLAYED;
+        }
+        self
+    }
+
+    pub(crate) fn lookahead(&self) -> usize {
+        self.lookahead
     }
 
     pub fn settings(&self) -> &CacheSettings {

@@ -32,8 +32,9 @@
 //!   unit that calls it is marked unverifiable and rerun, and the cache stops speculating.
 //!
 //! Scheduling: each thread takes the next unit in order (reruns first) as long as its wave
-//! is at most [`LOOKAHEAD_WAVES`] past the oldest unmerged one, and the thread that
-//! finishes a unit validates and merges every wave that is complete. No thread ever blocks:
+//! is at most the cache's lookahead ([`LOOKAHEAD_WAVES`], [`LOOKAHEAD_WAVES_REPLAYED`])
+//! past the oldest unmerged one, and the thread that finishes a unit validates and merges
+//! every wave that is complete. No thread ever blocks:
 //! a worker with nothing to take returns, and the one that unblocks work spawns workers
 //! again, so a unit that rayon nests inside another (while it waits) cannot deadlock. On
 //! one thread every unit starts with the waves before it merged, so nothing is speculative.
@@ -69,10 +70,13 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 /// How many waves past the oldest unmerged one a unit may start. More lets a thread run
 /// further ahead of a slow unit, but a unit that starts earlier misses more records and
-/// is rerun more often. With units spread out ([`spread_units`]) a unit rarely wants its
-/// neighbours' records, and 8 waves kept the threads busier than 2 (rpict `-ab 1` 88 % ->
-/// 92 % of the time in units, rtrace 98 % -> 99 %; docs/irrcache.md, "Session 8").
-pub const LOOKAHEAD_WAVES: usize = 8;
+/// is rerun more often (docs/irrcache.md, "Session 8").
+pub const LOOKAHEAD_WAVES: usize = 2;
+/// The lookahead where reruns are cheap: every record's rays end beyond the cache (`-ab
+/// 1`), so a rerun takes its first attempt's records over (`replay`). There 8 waves kept
+/// the threads busier than 2 (rpict `-ab 1` 88 % -> 92 % of the time in units, rtrace
+/// 98 % -> 99 %); at `-ab 2` the extra reruns cost more than the waiting they save.
+pub const LOOKAHEAD_WAVES_REPLAYED: usize = 8;
 
 /// How long the caller sleeps, at most, before it looks for pool work again while it
 /// waits for a unit (a hemisphere's rows take tens of microseconds each).
@@ -243,7 +247,7 @@ where
     let Some(cache) = cache else {
         return items.par_iter().map(&f).collect();
     };
-    let plan = Plan::new(unit, units_per_wave, LOOKAHEAD_WAVES);
+    let plan = Plan::new(unit, units_per_wave, cache.lookahead());
     schedule(cache, items, plan, Order::InOrder, &f).0
 }
 
@@ -276,8 +280,8 @@ pub fn run_stages<I, T, F, S>(
     F: Fn(&I) -> T + Sync + Send,
     S: FnMut(Option<Vec<T>>) -> Vec<Vec<I>>,
 {
-    let lookahead = if cache.is_some() {
-        LOOKAHEAD_WAVES
+    let lookahead = if let Some(c) = cache {
+        c.lookahead()
     } else {
         usize::MAX / 4
     };
