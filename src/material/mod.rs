@@ -521,8 +521,22 @@ impl Shade {
         ray_weight: f64,
         rng: &mut R,
     ) -> SpecularRays {
-        match self {
-            Shade::Normal(s) => s.specular_rays(params, ray_weight, rng),
+        let mut rays = SpecularRays::new();
+        self.push_specular_rays(params, ray_weight, rng, &mut rays);
+        rays
+    }
+
+    /// [`Shade::specular_rays`] appended to `rays` (the renderer's per-hit path: a
+    /// returned list is copied, a few hundred bytes a hit).
+    pub fn push_specular_rays<R: Rng + ?Sized>(
+        &self,
+        params: &ShadeParams,
+        ray_weight: f64,
+        rng: &mut R,
+        rays: &mut SpecularRays,
+    ) {
+        let other: SpecularRays = match self {
+            Shade::Normal(s) => return s.push_specular_rays(params, ray_weight, rng, rays),
             Shade::Aniso(s) => s.specular_rays(params, ray_weight, rng).into(),
             Shade::Mirror(r) => std::iter::once(*r).collect(),
             Shade::Dielectric(s) => s.rays().into(),
@@ -530,7 +544,10 @@ impl Shade {
             Shade::BrdfFunc(s) => s.specular_rays().into(),
             Shade::Wgmd(s) => s.specular_rays(params, ray_weight, rng).into(),
             Shade::Prism(s) => s.specular_rays().into(),
-            _ => SpecularRays::new(),
+            _ => return,
+        };
+        for r in other.iter() {
+            rays.push(*r);
         }
     }
 

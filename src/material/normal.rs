@@ -338,7 +338,6 @@ impl NormalShade {
     /// The specular rays RADIANCE traces: the mirror and straight-through rays of smooth
     /// surfaces, and samples of rough lobes above `-st` (`ray_weight` sizes `-ss` sampling).
     /// Each sample carries `colour * 2/(1 + cos_in/cos_out) / n`, unbiased for the lobe.
-    #[inline]
     pub fn specular_rays<R: Rng + ?Sized>(
         &self,
         params: &ShadeParams,
@@ -346,6 +345,19 @@ impl NormalShade {
         rng: &mut R,
     ) -> super::SpecularRays {
         let mut rays = super::SpecularRays::new();
+        self.push_specular_rays(params, ray_weight, rng, &mut rays);
+        rays
+    }
+
+    /// [`NormalShade::specular_rays`] appended to `rays`: the renderer's hot path keeps
+    /// its list where it uses it (a returned list is copied, a few hundred bytes a hit).
+    pub fn push_specular_rays<R: Rng + ?Sized>(
+        &self,
+        params: &ShadeParams,
+        ray_weight: f64,
+        rng: &mut R,
+        rays: &mut super::SpecularRays,
+    ) {
         let tcoef = self.mcolor * self.tspec;
         if self.tspec > FTINY && self.pure {
             rays.push(SpecularRay {
@@ -365,8 +377,6 @@ impl NormalShade {
                 medium: Medium::Inherit,
             });
         }
-        // One way out, so the list is built where the caller keeps it (an early return of
-        // it cost a copy of the whole list per hit).
         let reflects = self.rspec > FTINY && !self.refl_below;
         let transmits = self.tspec > FTINY && !self.trans_below;
         if !(self.purely_specular() || self.pure) && (reflects || transmits) {
@@ -404,7 +414,6 @@ impl NormalShade {
                 }
             }
         }
-        rays
     }
 
     /// The indirect diffuse the renderer gathers: this side, and the far side for trans.

@@ -537,7 +537,8 @@ impl Tracer {
         let mut value = Rgb::BLACK;
         let mut extra = 0.0;
         let mut strongest = shade.diffuse_reflectance().bright();
-        let rays = shade.specular_rays(&self.shade_params, st.weight, rng);
+        let mut rays = crate::material::SpecularRays::new();
+        shade.push_specular_rays(&self.shade_params, st.weight, rng, &mut rays);
         for r in rays.iter() {
             let w = st.weight * r.weight.bright().abs();
             let Some(scale) = self.admit(st.level + 1, w, rng) else {
