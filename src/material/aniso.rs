@@ -8,10 +8,9 @@ use super::color::Rgb;
 use super::diffuse::DiffuseTerms;
 use super::frame::{Oriented, ShadingFrame, FTINY};
 use super::scatter::{
-    lobe_samples, roulette, Medium, PhotonOutcome, PhotonPath, PhotonScatter, ShadeParams,
-    SpawnKind, SpecularRay,
+    roulette, Medium, PhotonOutcome, PhotonPath, PhotonScatter, ShadeParams, SpecularRay,
 };
-use super::ward::{jittered, WardLobe};
+use super::ward::{sample_lobe, WardLobe};
 use super::MaterialError;
 use crate::scene::{PrimType, Primitive};
 use crate::transform::Transform;
@@ -286,39 +285,17 @@ impl AnisoShade {
         let Some(lobe) = self.lobe else {
             return rays;
         };
-        if self.rspec > FTINY && !self.refl_below {
-            let n = lobe_samples(params, ray_weight, self.scolor);
-            for _ in 0..n {
-                let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
-                if let Some((dir, adj)) =
-                    lobe.sample_reflection(self.o.dir, self.o.ron, self.o.rod, xa, xb)
-                {
-                    rays.push(SpecularRay {
-                        dir,
-                        weight: self.scolor / n as f64,
-                        adjust: adj,
-                        kind: SpawnKind::SampledReflection,
-                        medium: Medium::Inherit,
-                    });
-                }
-            }
-        }
         let tcoef = self.mcolor * self.tspec;
-        if self.tspec > FTINY && !self.trans_below {
-            let n = lobe_samples(params, ray_weight, tcoef);
-            for _ in 0..n {
-                let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
-                if let Some(dir) = lobe.sample_transmission(self.prdir, self.o.ron, xa, xb) {
-                    rays.push(SpecularRay {
-                        dir,
-                        weight: tcoef / n as f64,
-                        adjust: 1.0,
-                        kind: SpawnKind::SampledTransmission,
-                        medium: Medium::Inherit,
-                    });
-                }
-            }
-        }
+        sample_lobe(
+            &lobe,
+            &self.o,
+            (self.rspec > FTINY && !self.refl_below).then_some(self.scolor),
+            (self.tspec > FTINY && !self.trans_below).then_some((tcoef, self.prdir)),
+            params,
+            ray_weight,
+            rng,
+            |r| rays.push(r),
+        );
         rays
     }
 

@@ -12,10 +12,9 @@ use super::color::Rgb;
 use super::diffuse::DiffuseTerms;
 use super::frame::{cosine_direction, tangent_basis, Oriented, ShadingFrame, FTINY};
 use super::scatter::{
-    lobe_samples, roulette, Medium, PhotonOutcome, PhotonPath, PhotonScatter, ShadeParams,
-    SpawnKind, SpecularRay,
+    roulette, Medium, PhotonOutcome, PhotonPath, PhotonScatter, ShadeParams, SpawnKind, SpecularRay,
 };
-use super::ward::{jittered, WardLobe};
+use super::ward::{sample_lobe, WardLobe};
 use super::MaterialError;
 use crate::scene::{PrimType, Primitive};
 use glam::DVec3;
@@ -380,39 +379,16 @@ impl NormalShade {
         let reflects = self.rspec > FTINY && !self.refl_below;
         let transmits = self.tspec > FTINY && !self.trans_below;
         if !(self.purely_specular() || self.pure) && (reflects || transmits) {
-            let lobe = self.lobe();
-            if reflects {
-                let n = lobe_samples(params, ray_weight, self.scolor);
-                for _ in 0..n {
-                    let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
-                    if let Some((dir, adj)) =
-                        lobe.sample_reflection(self.o.dir, self.o.ron, self.o.rod, xa, xb)
-                    {
-                        rays.push(SpecularRay {
-                            dir,
-                            weight: self.scolor / n as f64,
-                            adjust: adj,
-                            kind: SpawnKind::SampledReflection,
-                            medium: Medium::Inherit,
-                        });
-                    }
-                }
-            }
-            if transmits {
-                let n = lobe_samples(params, ray_weight, tcoef);
-                for _ in 0..n {
-                    let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
-                    if let Some(dir) = lobe.sample_transmission(self.prdir, self.o.ron, xa, xb) {
-                        rays.push(SpecularRay {
-                            dir,
-                            weight: tcoef / n as f64,
-                            adjust: 1.0,
-                            kind: SpawnKind::SampledTransmission,
-                            medium: Medium::Inherit,
-                        });
-                    }
-                }
-            }
+            sample_lobe(
+                &self.lobe(),
+                &self.o,
+                reflects.then_some(self.scolor),
+                transmits.then_some((tcoef, self.prdir)),
+                params,
+                ray_weight,
+                rng,
+                |r| rays.push(r),
+            );
         }
     }
 

@@ -2,9 +2,12 @@
 //! isotropic (plastic, metal, trans) or elliptical (plastic2, metal2, trans2): its value for
 //! a light direction and its half-vector sampling, which both directions share.
 
-use super::frame::FTINY;
+use super::color::Rgb;
+use super::frame::{Oriented, FTINY};
+use super::scatter::{lobe_samples, Medium, ShadeParams, SpawnKind, SpecularRay};
 use crate::sampling::sin_cos_turn;
 use glam::DVec3;
+use rand::Rng;
 use std::f64::consts::PI;
 
 /// A lobe about the perturbed normal `n`, with `u`, `v` spanning its tangent plane and
@@ -125,6 +128,54 @@ pub fn jittered(xi: f64, spec_jitter: f64) -> f64 {
         1.0 - spec_jitter * xi
     } else {
         1.0 - xi
+    }
+}
+
+/// The sampled rays of a rough Ward lobe seen from `o` (RADIANCE's `-ss` sampling, shared
+/// by the isotropic and anisotropic shades): [`lobe_samples`] rays of the reflected lobe
+/// if `reflected` gives its colour, then of the transmitted one if `transmitted` gives its
+/// colour and straight-through direction; each carries its colour over the count. Handed
+/// to `push` in that order, drawing two numbers a sample from `rng`.
+#[allow(clippy::too_many_arguments)]
+pub fn sample_lobe<R: Rng + ?Sized>(
+    lobe: &WardLobe,
+    o: &Oriented,
+    reflected: Option<Rgb>,
+    transmitted: Option<(Rgb, DVec3)>,
+    params: &ShadeParams,
+    ray_weight: f64,
+    rng: &mut R,
+    mut push: impl FnMut(SpecularRay),
+) {
+    if let Some(colour) = reflected {
+        let n = lobe_samples(params, ray_weight, colour);
+        for _ in 0..n {
+            let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
+            if let Some((dir, adjust)) = lobe.sample_reflection(o.dir, o.ron, o.rod, xa, xb) {
+                push(SpecularRay {
+                    dir,
+                    weight: colour / n as f64,
+                    adjust,
+                    kind: SpawnKind::SampledReflection,
+                    medium: Medium::Inherit,
+                });
+            }
+        }
+    }
+    if let Some((colour, straight)) = transmitted {
+        let n = lobe_samples(params, ray_weight, colour);
+        for _ in 0..n {
+            let (xa, xb) = (rng.gen::<f64>(), jittered(rng.gen(), params.spec_jitter));
+            if let Some(dir) = lobe.sample_transmission(straight, o.ron, xa, xb) {
+                push(SpecularRay {
+                    dir,
+                    weight: colour / n as f64,
+                    adjust: 1.0,
+                    kind: SpawnKind::SampledTransmission,
+                    medium: Medium::Inherit,
+                });
+            }
+        }
     }
 }
 
