@@ -274,7 +274,7 @@ impl AnisoShade {
         out
     }
 
-    /// Sampled rays of the rough lobes above `-st` (see `NormalShade::specular_rays`).
+    /// Sampled rays of the rough lobes above `-st` (see `NormalShade::push_specular_rays`).
     pub fn specular_rays<R: Rng + ?Sized>(
         &self,
         params: &ShadeParams,

@@ -282,10 +282,10 @@ impl Material {
         match self {
             // Built in place: a shade is a few hundred bytes, and wrapping a returned one
             // cost a copy per hit.
-            Material::Normal(m) => match m.shows(frame, params) {
-                true => Shade::Normal(m.prepare(frame, params, normal::FRESNEL_THRESHOLD)),
-                false => Shade::PassThrough,
-            },
+            Material::Normal(m) if m.shows(frame, params) => {
+                Shade::Normal(m.prepare(frame, params, normal::FRESNEL_THRESHOLD))
+            }
+            Material::Normal(_) => Shade::PassThrough,
             Material::Aniso(m) => m
                 .shade(frame, params)
                 .map_or(Shade::PassThrough, Shade::Aniso),
@@ -479,9 +479,10 @@ impl Material {
     pub fn diffuse_reflectance(&self) -> Rgb {
         match self {
             Material::Normal(m) => {
+                // Seen from the front, which every normal material shows.
                 let frame = ShadingFrame::new(-DVec3::Z, DVec3::Z);
-                m.shade(&frame, &ShadeParams::default())
-                    .map_or(Rgb::BLACK, |s| s.diffuse_reflectance())
+                m.prepare(&frame, &ShadeParams::default(), normal::FRESNEL_THRESHOLD)
+                    .diffuse_reflectance()
             }
             Material::Aniso(m) => m.color * (1.0 - m.spec - m.trans * (1.0 - m.spec)).max(0.0),
             Material::BrdfFunc(m) => m.diffuse_reflectance(),

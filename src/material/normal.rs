@@ -113,12 +113,6 @@ impl Normal {
         self.kind == NormalKind::Trans
     }
 
-    /// Prepares a hit; `None` when the back face is invisible (the ray passes through).
-    pub fn shade(&self, frame: &ShadingFrame, params: &ShadeParams) -> Option<NormalShade> {
-        self.shows(frame, params)
-            .then(|| self.prepare(frame, params, FRESNEL_THRESHOLD))
-    }
-
     /// Whether the renderer shades this side (a back face only with `-bv` or transmission).
     pub(super) fn shows(&self, frame: &ShadingFrame, params: &ShadeParams) -> bool {
         frame.front() || params.backface_visible || self.transmits()
@@ -334,22 +328,10 @@ impl NormalShade {
         out
     }
 
-    /// The specular rays RADIANCE traces: the mirror and straight-through rays of smooth
-    /// surfaces, and samples of rough lobes above `-st` (`ray_weight` sizes `-ss` sampling).
-    /// Each sample carries `colour * 2/(1 + cos_in/cos_out) / n`, unbiased for the lobe.
-    pub fn specular_rays<R: Rng + ?Sized>(
-        &self,
-        params: &ShadeParams,
-        ray_weight: f64,
-        rng: &mut R,
-    ) -> super::SpecularRays {
-        let mut rays = super::SpecularRays::new();
-        self.push_specular_rays(params, ray_weight, rng, &mut rays);
-        rays
-    }
-
-    /// [`NormalShade::specular_rays`] appended to `rays`: the renderer's hot path keeps
-    /// its list where it uses it (a returned list is copied, a few hundred bytes a hit).
+    /// Appends the specular rays RADIANCE traces to `rays`: the mirror and straight-through
+    /// rays of smooth surfaces, and samples of rough lobes above `-st` (`ray_weight` sizes
+    /// `-ss` sampling). Each sample carries `colour * 2/(1 + cos_in/cos_out) / n`, unbiased
+    /// for the lobe. Callers take them through [`super::Shade::push_specular_rays`].
     pub fn push_specular_rays<R: Rng + ?Sized>(
         &self,
         params: &ShadeParams,

@@ -394,7 +394,7 @@ fn plastic_components_follow_radiance() {
     assert!((s.rspec - (0.05 + fest * 0.95)).abs() < 1e-12);
     assert!((s.rdiff - (1.0 - s.rspec)).abs() < 1e-12);
     // One mirror ray, white for plastic; one ambient lobe of colour * diffuse fraction.
-    let rays = s.specular_rays(&params, 1.0, &mut rng());
+    let rays = Shade::Normal(s).specular_rays(&params, 1.0, &mut rng());
     assert_eq!(rays.len(), 1);
     assert_eq!(rays[0].kind, SpawnKind::Reflected);
     assert!((rays[0].dir - DVec3::Z).length() < 1e-12);
@@ -448,7 +448,7 @@ fn trans_transmits_and_stores_photons() {
         panic!()
     };
     assert!((s.trans - 0.6).abs() < 1e-12 && (s.tspec - 0.3).abs() < 1e-12);
-    let rays = s.specular_rays(&params, 1.0, &mut rng());
+    let rays = Shade::Normal(s).specular_rays(&params, 1.0, &mut rng());
     assert!(rays
         .iter()
         .any(|r| r.kind == SpawnKind::Transmitted && (r.weight.r - 0.24).abs() < 1e-12));
